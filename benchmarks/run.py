@@ -1,0 +1,179 @@
+"""geardyn benchmarks: ``python benchmarks/run.py`` times each hot path against a baseline measured
+in the same run and writes the figures to ``BENCHMARKS.md``.
+
+The machines are noisy: every figure is the best of several repeats, and what matters is the
+ratio against the baseline, which shares the noise. No test asserts wall time.
+
+Usage::
+
+    python benchmarks/run.py                 # all benchmarks, rewrite BENCHMARKS.md
+    python benchmarks/run.py --only tvms     # one benchmark (BENCHMARKS.md keeps the others)
+    python benchmarks/run.py --no-write      # print only
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # "one core", as the targets are stated
+
+import argparse  # noqa: E402
+import datetime  # noqa: E402
+import platform  # noqa: E402
+import re  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+OUTPUT = ROOT / "BENCHMARKS.md"
+
+
+def best_of(func, repeats: int = 5) -> float:
+    """Smallest wall time of ``repeats`` calls [s]."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def _paper_stage(number: int):
+    import geardyn
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", geardyn.GeardynWarning)
+        train = geardyn.Train.from_case("paper")
+        stage = train.stage(number)
+        stage.tooth_models()
+    return stage
+
+
+def bench_tvms() -> dict:
+    """Healthy TVMS of the paper's stage 1 herringbone pair (64 slices/half, 256 positions)."""
+    from geardyn.stiffness.components import hertz_stiffness_linear
+    from geardyn.stiffness.mesh import mesh_angles
+    from geardyn.stiffness.quadrature import tooth_compliances_quad
+
+    stage = _paper_stage(1)
+    slices, positions = 64, 256
+    t_cold0 = time.perf_counter()
+    stage.mesh_stiffness(slices=slices, positions=positions)
+    cold = time.perf_counter() - t_cold0
+    warm = best_of(lambda: stage.mesh_stiffness(slices=slices, positions=positions), repeats=7)
+
+    # Baseline: the same pair compliances, each contact point evaluated by scipy.integrate.quad on
+    # the angle-form integrals (Tian 2004) plus the closed-form foundation and Hertz terms. All
+    # points would take minutes, so a sample of pair evaluations is timed and scaled by the number
+    # of pair evaluations the full TVMS needs (counted exactly below).
+    pair = stage.geometry.pair
+    teeth = stage.tooth_models()
+    dy, pbt = pair.face_width / slices, pair.base_pitch
+    offsets = (np.arange(slices) + 0.5) * dy * np.tan(pair.base_helix_angle)
+    sigma = pair.pinion.base_radius * mesh_angles(25, positions)
+    s_all = (sigma[:, None, None] - np.arange(-1, 4)[None, :, None] * pbt - offsets[None, None, :]).ravel()
+    s_valid = s_all[(s_all >= 0) & (s_all <= pair.path_of_contact)]
+    n_points = 2 * s_valid.size  # two halves
+    sample = np.random.default_rng(0).choice(s_valid, size=200, replace=False)
+    mat = stage.pinion_material
+    E, nu = mat.youngs_modulus, mat.poisson_ratio
+    c_h = 1 / hertz_stiffness_linear(1.0, E, nu)
+
+    def quad_baseline():
+        total = 0.0
+        for s in sample:
+            c = c_h
+            for tooth, u in ((teeth[0], pair.roll_angle_pinion(s)), (teeth[1], pair.roll_angle_gear(s))):
+                q = tooth_compliances_quad(tooth.gear, float(u), E, nu)
+                c += q["bending"] + q["shear"] + q["axial"] + float(tooth.foundation_compliance(u))
+            total += dy / c
+        return total
+
+    t_sample = best_of(quad_baseline, repeats=3)
+    baseline = t_sample / sample.size * n_points
+    return {
+        "name": "tvms",
+        "title": "Healthy TVMS, paper stage 1 (herringbone, 64 slices per half, 256 positions per mesh period)",
+        "rows": [
+            ("geardyn, warm (best of 7)", f"{warm * 1e3:.1f} ms", "target < 200 ms"),
+            ("geardyn, first call (tooth tables cached)", f"{cold * 1e3:.1f} ms", ""),
+            ("baseline: scipy quad point by point", f"{baseline:.1f} s",
+             f"{sample.size} points timed ({t_sample:.2f} s), scaled to the {n_points} contact points of the TVMS"),
+            ("speed-up (baseline / geardyn warm)", f"{baseline / warm:.0f}x", "target >= 20x"),
+        ],
+    }
+
+
+BENCHMARKS = {"tvms": bench_tvms}
+
+
+def machine_line() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    import numba
+    import scipy
+
+    return (f"{cpu}, {os.cpu_count()} cores (benchmarks use one thread); Python {platform.python_version()}, "
+            f"NumPy {np.__version__}, SciPy {scipy.__version__}, Numba {numba.__version__}")
+
+
+def render(result: dict) -> str:
+    lines = [f"## {result['name']}: {result['title']}", "", "| measurement | figure | note |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in result["rows"]]
+    return "\n".join(lines) + "\n"
+
+
+def write(results: list[dict]) -> None:
+    sections = {}
+    if OUTPUT.exists():
+        for block in re.split(r"(?m)^(?=## )", OUTPUT.read_text()):
+            m = re.match(r"## (\w+):", block)
+            if m:
+                sections[m.group(1)] = block.rstrip() + "\n"
+    for r in results:
+        sections[r["name"]] = render(r)
+    header = (
+        "# Benchmarks\n\n"
+        "Written by `python benchmarks/run.py` (one command; each figure is the best of several repeats, and each\n"
+        "speed-up is against a baseline measured in the same run). Wall times on a shared, noisy machine: read\n"
+        "the ratios, not the absolute times. No test asserts wall time.\n\n"
+        f"Last run: {datetime.date.today().isoformat()} on {machine_line()}.\n\n"
+    )
+    order = list(BENCHMARKS) + [k for k in sections if k not in BENCHMARKS]
+    text = header + "\n".join(sections[k] for k in order if k in sections)
+    tmp = OUTPUT.with_suffix(".md.tmp")
+    tmp.write_text(text)
+    tmp.replace(OUTPUT)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--only", choices=sorted(BENCHMARKS), action="append", help="run only these")
+    parser.add_argument("--no-write", action="store_true", help="do not rewrite BENCHMARKS.md")
+    args = parser.parse_args(argv)
+    results = []
+    for name in args.only or list(BENCHMARKS):
+        print(f"running {name} ...", file=sys.stderr, flush=True)
+        result = BENCHMARKS[name]()
+        print(render(result))
+        results.append(result)
+    if not args.no_write:
+        write(results)
+        print(f"wrote {OUTPUT.relative_to(ROOT)}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""Exceptions and warnings raised by geardyn.
+
+Every error that a user can cause with bad input derives from :class:`GeardynError`, so the
+command line can turn it into one clear message and exit code 2 instead of a traceback.
+"""
+
+from __future__ import annotations
+
+
+class GeardynError(Exception):
+    """Base class of every error geardyn raises on purpose."""
+
+
+class GeometryError(GeardynError, ValueError):
+    """The gear geometry cannot mesh or cannot be built (undercut, pointed tip, ε_α < 1, ...)."""
+
+
+class CaseError(GeardynError, ValueError):
+    """A case file is missing, unreadable or invalid."""
+
+
+class FaultError(GeardynError, ValueError):
+    """A fault description is impossible for the gear it is put on."""
+
+
+class SolverError(GeardynError, RuntimeError):
+    """A time integration diverged or produced non-finite values."""
+
+
+class GeardynWarning(UserWarning):
+    """A model is used outside the range it was fitted or validated on."""

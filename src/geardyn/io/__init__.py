@@ -1,0 +1,1 @@
+"""Input and output at the edges: case files (TOML + pydantic) and results."""

@@ -1,0 +1,235 @@
+"""Case files: a typed, validated TOML description of a gear train.
+
+Case files use mm, degrees, GPa, rpm and N·m (the units in each key's name); everything is
+converted to SI when the physics objects are built (:func:`stage_geometry`, :func:`gear_material`).
+An invalid file raises :class:`~geardyn.errors.CaseError` with one line per problem, each naming
+the field, the value and what is allowed. ``docs/case-files.md`` lists every key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from geardyn.errors import CaseError, GeardynError
+from geardyn.geometry import GearGeometry, StageGeometry
+from geardyn.materials import Material
+
+__all__ = [
+    "MaterialSpec",
+    "OperatingSpec",
+    "GearSpec",
+    "StageSpec",
+    "Case",
+    "load_case",
+    "parse_case",
+    "builtin_cases",
+    "stage_geometry",
+    "gear_material",
+]
+
+
+class _Spec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class MaterialSpec(_Spec):
+    """``[material]``: elastic constants and density."""
+
+    youngs_modulus_GPa: Annotated[float, Field(gt=0, le=1000)] = 206.0
+    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
+    density_kg_m3: Annotated[float, Field(gt=0, le=30000)] = 7850.0
+
+
+class OperatingSpec(_Spec):
+    """``[operating]``: speed and torque at the input (first stage's pinion)."""
+
+    input_speed_rpm: Annotated[float, Field(gt=0, le=100000)]
+    input_torque_Nm: Annotated[float, Field(ge=0, le=1e7)]
+
+
+class GearSpec(_Spec):
+    """``[stage.pinion]`` / ``[stage.gear]``: one gear (both halves for herringbone)."""
+
+    teeth: Annotated[int, Field(ge=5, le=1000)]
+    bore_radius_mm: Annotated[float, Field(gt=0, le=5000)]
+    profile_shift: Annotated[float, Field(ge=-1.0, le=2.0)] = 0.0
+    addendum_coefficient: Annotated[float, Field(gt=0, le=2.0)] = 1.0
+    dedendum_coefficient: Annotated[float, Field(gt=0, le=2.5)] = 1.25
+    root_fillet_coefficient: Annotated[float, Field(ge=0, le=0.6)] = 0.38
+    relief_groove_radius_mm: Annotated[float | None, Field(gt=0, le=5000)] = None
+    mass_kg: Annotated[float | None, Field(gt=0, le=1e5)] = None
+    polar_inertia_kg_m2: Annotated[float | None, Field(gt=0, le=1e5)] = None
+    diametral_inertia_kg_m2: Annotated[float | None, Field(gt=0, le=1e5)] = None
+    support_stiffness_N_per_m: Annotated[float, Field(gt=0, le=1e14)] = 1e9
+    support_damping_Ns_per_m: Annotated[float, Field(ge=0, le=1e9)] = 1e5
+    tilt_support_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = 1e7
+    tilt_support_damping_Nms_per_rad: Annotated[float, Field(ge=0, le=1e9)] = 1e2
+    material: MaterialSpec | None = None
+
+
+class StageSpec(_Spec):
+    """``[[stage]]``: one gear stage."""
+
+    name: Annotated[str, Field(min_length=1, max_length=64)]
+    kind: Literal["spur", "helical", "herringbone"]
+    normal_module_mm: Annotated[float, Field(gt=0, le=100)]
+    normal_pressure_angle_deg: Annotated[float, Field(ge=10, le=35)]
+    helix_angle_deg: Annotated[float, Field(ge=0, le=45)]
+    face_width_mm: Annotated[float, Field(gt=0, le=5000)]
+    relief_groove_width_mm: Annotated[float, Field(ge=0, le=5000)] = 0.0
+    stagger_mm: Annotated[float, Field(ge=-100, le=100)] = 0.0
+    pinion: GearSpec
+    gear: GearSpec
+
+    @model_validator(mode="after")
+    def _kind_consistency(self):
+        if self.kind == "spur" and self.helix_angle_deg != 0:
+            raise ValueError(f"helix_angle_deg = {self.helix_angle_deg}: a spur stage needs 0")
+        if self.kind != "spur" and self.helix_angle_deg == 0:
+            raise ValueError(f"helix_angle_deg = 0: a {self.kind} stage needs a helix angle > 0 (up to 45)")
+        if self.kind != "herringbone" and self.relief_groove_width_mm != 0:
+            raise ValueError(
+                f"relief_groove_width_mm = {self.relief_groove_width_mm}: only herringbone stages have a groove")
+        if self.kind != "herringbone" and self.stagger_mm != 0:
+            raise ValueError(f"stagger_mm = {self.stagger_mm}: only herringbone stages have a stagger")
+        if self.relief_groove_width_mm >= self.face_width_mm:
+            raise ValueError(
+                f"relief_groove_width_mm = {self.relief_groove_width_mm}: must be below face_width_mm "
+                f"= {self.face_width_mm}")
+        return self
+
+
+class Case(_Spec):
+    """A whole case file."""
+
+    title: str = ""
+    material: MaterialSpec = MaterialSpec()
+    operating: OperatingSpec
+    stage: Annotated[list[StageSpec], Field(min_length=1, max_length=20)]
+    source: str = Field(default="", exclude=True)
+
+    @model_validator(mode="after")
+    def _unique_names(self):
+        names = [s.name for s in self.stage]
+        if len(set(names)) != len(names):
+            raise ValueError(f"stage names must be unique (got {names})")
+        return self
+
+
+def _location(loc) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _format_validation_error(err: ValidationError, source: str) -> str:
+    lines = []
+    for e in err.errors(include_url=False):
+        where = _location(e["loc"])
+        msg = e["msg"].removeprefix("Value error, ")
+        if e["type"] == "extra_forbidden":
+            lines.append(f"{source}: {where}: unknown key (check the spelling; docs/case-files.md lists every key)")
+        elif e["type"] == "missing":
+            lines.append(f"{source}: {where}: required key is missing")
+        elif "input" in e and not isinstance(e["input"], dict | list):
+            lines.append(f"{source}: {where} = {e['input']!r}: {msg}")
+        else:
+            lines.append(f"{source}: {where}: {msg}")
+    return "\n".join(lines)
+
+
+def parse_case(data: dict, source: str = "<case>") -> Case:
+    """Validate a case given as a dict (as read from TOML) and check that its geometry meshes.
+
+    Raises
+    ------
+    CaseError
+        One line per invalid field, or the geometry problem with the stage named.
+    """
+    try:
+        case = Case.model_validate({**data, "source": source})
+    except ValidationError as err:
+        raise CaseError(_format_validation_error(err, source)) from None
+    for i, _ in enumerate(case.stage):
+        try:
+            stage_geometry(case, i).pair
+        except GeardynError as err:
+            raise CaseError(f"{source}: stage[{i}] ({case.stage[i].name}): {err}") from None
+    return case
+
+
+def builtin_cases() -> list[str]:
+    """Names of the cases shipped with geardyn (usable wherever a case file is accepted)."""
+    folder = resources.files("geardyn") / "data" / "cases"
+    return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_case(name_or_path: str | Path) -> Case:
+    """Load a case file by path, or a built-in case by name (e.g. ``"paper"``).
+
+    Raises
+    ------
+    CaseError
+        The file does not exist, is not TOML, or is invalid.
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        text, source = path.read_text(encoding="utf-8"), str(path)
+    elif str(name_or_path) in builtin_cases():
+        res = resources.files("geardyn") / "data" / "cases" / f"{name_or_path}.toml"
+        text, source = res.read_text(encoding="utf-8"), f"built-in case '{name_or_path}'"
+    else:
+        raise CaseError(
+            f"no case file or built-in case named '{name_or_path}' (built-in: {', '.join(builtin_cases())})")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"{source}: not valid TOML: {err}") from None
+    return parse_case(data, source)
+
+
+def gear_material(case: Case, stage_index: int, member: Literal["pinion", "gear"]) -> Material:
+    """SI :class:`~geardyn.materials.Material` of a gear (its own ``material`` or the case's)."""
+    spec = getattr(case.stage[stage_index], member).material or case.material
+    return Material(spec.youngs_modulus_GPa * 1e9, spec.poisson_ratio, spec.density_kg_m3)
+
+
+def stage_geometry(case: Case, stage_index: int) -> StageGeometry:
+    """Build the SI :class:`~geardyn.geometry.StageGeometry` of stage ``stage_index`` (0-based)."""
+    st = case.stage[stage_index]
+    half = (st.face_width_mm - st.relief_groove_width_mm) / 2 if st.kind == "herringbone" else st.face_width_mm
+
+    def gear(spec: GearSpec) -> GearGeometry:
+        return GearGeometry(
+            teeth=spec.teeth,
+            normal_module=st.normal_module_mm * 1e-3,
+            normal_pressure_angle=np.deg2rad(st.normal_pressure_angle_deg),
+            helix_angle=np.deg2rad(st.helix_angle_deg),
+            face_width=half * 1e-3,
+            bore_radius=spec.bore_radius_mm * 1e-3,
+            profile_shift=spec.profile_shift,
+            addendum_coefficient=spec.addendum_coefficient,
+            dedendum_coefficient=spec.dedendum_coefficient,
+            root_fillet_coefficient=spec.root_fillet_coefficient,
+        )
+
+    def mm(value):
+        return None if value is None else value * 1e-3
+
+    return StageGeometry(
+        kind=st.kind,
+        pinion=gear(st.pinion),
+        gear=gear(st.gear),
+        total_face_width=st.face_width_mm * 1e-3,
+        relief_groove_width=st.relief_groove_width_mm * 1e-3,
+        relief_groove_radius_pinion=mm(st.pinion.relief_groove_radius_mm),
+        relief_groove_radius_gear=mm(st.gear.relief_groove_radius_mm),
+        stagger=st.stagger_mm * 1e-3,
+    )
