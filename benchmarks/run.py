@@ -50,7 +50,7 @@ def _paper_stage(number: int):
         warnings.simplefilter("ignore", geardyn.GeardynWarning)
         train = geardyn.Train.from_case("paper")
         stage = train.stage(number)
-        stage.tooth_models()
+        stage.pair_model()
     return stage
 
 
@@ -72,7 +72,8 @@ def bench_tvms() -> dict:
     # points would take minutes, so a sample of pair evaluations is timed and scaled by the number
     # of pair evaluations the full TVMS needs (counted exactly below).
     pair = stage.geometry.pair
-    teeth = stage.tooth_models()
+    model = stage.pair_model()
+    teeth = (model.pinion, model.gear)
     dy, pbt = pair.face_width / slices, pair.base_pitch
     offsets = (np.arange(slices) + 0.5) * dy * np.tan(pair.base_helix_angle)
     sigma = pair.pinion.base_radius * mesh_angles(25, positions)
@@ -109,7 +110,28 @@ def bench_tvms() -> dict:
     }
 
 
-BENCHMARKS = {"tvms": bench_tvms}
+def bench_faulty_tvms() -> dict:
+    """Faulty TVMS over a full pinion revolution against the healthy one over the same revolution."""
+    from geardyn.faults import RootCrack, ToothFault
+
+    stage = _paper_stage(1)
+    kw = dict(slices=64, positions=256, periods=25)
+    fault = [ToothFault("pinion", 0, (0,), RootCrack(0.7), "severe")]
+    stage.mesh_stiffness(faults=fault, **kw)
+    healthy = best_of(lambda: stage.mesh_stiffness(faults=(), **kw), repeats=5)
+    faulty = best_of(lambda: stage.mesh_stiffness(faults=fault, **kw), repeats=5)
+    return {
+        "name": "faulty_tvms",
+        "title": "TVMS over one pinion revolution (25 mesh periods x 256 positions, 64 slices per half), paper stage 1",
+        "rows": [
+            ("healthy, warm (best of 5)", f"{healthy * 1e3:.0f} ms", "baseline"),
+            ("70 % crack + severe pitting on one tooth", f"{faulty * 1e3:.0f} ms", ""),
+            ("ratio faulty / healthy", f"{faulty / healthy:.2f}", "target <= 3"),
+        ],
+    }
+
+
+BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms}
 
 
 def machine_line() -> str:

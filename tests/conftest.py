@@ -29,7 +29,7 @@ def paper_train():
         warnings.simplefilter("ignore", GeardynWarning)  # the seed's thin pinion rim; tested on its own
         train = Train.from_case("paper")
         for stage in train.stages:
-            stage.tooth_models()
+            stage.pair_model()
     return train
 
 

@@ -5,6 +5,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from geardyn.cli import main
@@ -127,6 +128,11 @@ def test_groove_width_study_falls_with_width(capsys):
     assert main(["stiffness", "paper", "--stage", "1", "--groove-widths", "0,5,10,15", "--json",
                  "--slices", "32", "--positions", "64"]) == 0
     rows = json.loads(capsys.readouterr().out)["rows"]
-    means = [r["mean_N_per_m"] for r in rows]
-    assert means == sorted(means, reverse=True)
+    means = np.array([r["mean_N_per_m"] for r in rows])
+    assert np.all(np.diff(means) < 0)
+    # The mean over a period is linear in toothed width (each slice contributes the same
+    # period-average): 2 (43 - L_t) / 2 mm of teeth. The slice grid changes with the width, so
+    # allow the slice-convergence error (< 0.5 %).
+    toothed = 43 - np.array([0, 5, 10, 15])
+    np.testing.assert_allclose(means / means[0], toothed / toothed[0], rtol=5e-3)
     assert rows[0]["seed_mean_N_per_m"] == pytest.approx(2.85e9)

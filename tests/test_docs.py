@@ -40,3 +40,32 @@ def test_python_example_in_readme():
     namespace = {}
     exec(compile(block, "README.md", "exec"), namespace)
     assert 0.7e9 < namespace["k"].mean < 0.9e9
+
+
+def _update_examples():
+    """Rewrite every console example's output with what geardyn prints now.
+
+    Run ``python tests/test_docs.py`` after a change that moves the numbers, then read the diff:
+    a change in the docs is a change users see.
+    """
+    import contextlib
+    import io
+
+    for path in DOCS:
+        text = path.read_text()
+
+        def rerun(match):
+            command = match.group(1).split("\n")[0][2:]
+            out = io.StringIO()
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+                main(shlex.split(command)[1:])
+            return f"```console\n$ {command}\n{out.getvalue()}```"
+
+        new = re.sub(r"```console\n(.*?)```", rerun, text, flags=re.S)
+        if new != text:
+            path.write_text(new)
+            print(f"updated {path.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    _update_examples()

@@ -71,14 +71,17 @@ def test_helical_tends_to_spur():
 
 def test_slice_convergence(paper_train):
     # The mean per unit width converges with slice count: 32 -> 128 slices changes it < 0.5 %
-    # (issue requirement), and the midpoint rule's error falls at least linearly (first-order
-    # error from the contact-line ends; observed rate checked with margin: ratio of successive
-    # differences <= 0.6 for a doubling).
+    # (issue requirement). Slices cut by the ends of the path of contact are weighted by their
+    # fraction in contact, which makes the rule second order: each doubling must shrink the change
+    # by about 4 (asserted <= 0.35, leaving margin for the round-off of the sums). The
+    # fluctuation converges too: it no longer jumps by a whole slice.
     stage = paper_train.stage(1)
-    means = {n: stage.mesh_stiffness(slices=n, positions=256).mean for n in (16, 32, 64, 128)}
+    runs = {n: stage.mesh_stiffness(slices=n, positions=512) for n in (16, 32, 64, 128)}
+    means = {n: r.mean for n, r in runs.items()}
     assert abs(means[128] / means[32] - 1) < 5e-3
-    d1, d2 = abs(means[32] - means[16]), abs(means[64] - means[32])
-    assert d2 <= 0.6 * d1 or d2 < 1e-6 * means[128]
+    d1, d2, d3 = (abs(means[32] - means[16]), abs(means[64] - means[32]), abs(means[128] - means[64]))
+    assert d2 <= 0.35 * d1 and d3 <= 0.35 * d2
+    assert runs[128].fluctuation_percent == pytest.approx(runs[32].fluctuation_percent, abs=0.01)
 
 
 def test_linear_in_face_width():
@@ -127,7 +130,7 @@ def test_herringbone_halves_and_normal_direction(paper_train):
     k = stage.mesh_stiffness(positions=128)
     np.testing.assert_array_equal(k.k_left, k.k_right)
     np.testing.assert_allclose(k.total, 2 * k.k_left, rtol=1e-15)
-    half = half_mesh_stiffness(stage.geometry.pair, *stage.tooth_models(), k.angle, StiffnessOptions())
+    half = half_mesh_stiffness(stage.pair_model(), k.angle, StiffnessOptions())
     np.testing.assert_allclose(k.k_left, half.transverse / np.cos(stage.geometry.pair.base_helix_angle) ** 2,
                                rtol=1e-14)
 
@@ -138,7 +141,7 @@ def test_stagger_shifts_the_right_half(paper_train):
     pbt = stage.geometry.pair.base_pitch
     staggered = dataclasses.replace(stage.geometry, stagger=pbt / 4)
     angles = mesh_angles(25, 256)
-    k = stage_mesh_stiffness(staggered, STEEL, pinion_angle=angles, tooth_models=stage.tooth_models())
+    k = stage_mesh_stiffness(staggered, STEEL, pinion_angle=angles, pair_model=stage.pair_model())
     np.testing.assert_allclose(k.k_right, np.roll(k.k_left, -64), rtol=1e-9)
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from geardyn.errors import GeardynError
+from geardyn.faults import COUPLING_CASES
 
 EXIT_USAGE = 2
 
@@ -78,7 +79,7 @@ def _select_stages(train, number):
 
 # --- geardyn stiffness --------------------------------------------------------------------------
 def _cmd_stiffness(args) -> int:
-    from geardyn.studies import groove_width_study, iso_comparison
+    from geardyn.studies import fault_reductions, groove_width_study, iso_comparison
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
@@ -112,19 +113,28 @@ def _cmd_stiffness(args) -> int:
 
     results, summaries = [], []
     for stage in stages:
-        k = stage.mesh_stiffness(slices=args.slices, positions=args.positions, hertz=args.hertz)
+        faults = _cli_faults(args, stage)
+        member = faults[0].member if faults else args.faulty_gear
+        periods = stage.revolution_periods[member] if (args.revolution or (faults and args.plot)) else 1
+        k = stage.mesh_stiffness(slices=args.slices, positions=args.positions, periods=periods,
+                                 hertz=args.hertz, faults=faults)
         summary = k.summary()
+        if faults:
+            summary["faults"] = [f.describe() for f in faults]
+            summary.update(fault_reductions(stage, faults, positions=args.positions, slices=args.slices,
+                                            hertz=args.hertz))
         if args.iso:
-            summary.update(iso_comparison(stage, k))
-        results.append(k)
+            summary.update(iso_comparison(stage, k if not faults else stage.mesh_stiffness(
+                slices=args.slices, positions=args.positions, hertz=args.hertz, faults=())))
+        results.append((stage, k, faults))
         summaries.append(summary)
 
     if args.csv:
         if len(results) > 1:
             raise GeardynError("--csv writes one stage: add --stage N")
-        _write_atomic(Path(args.csv), lambda p: results[0].to_dataframe().to_csv(p, index=False))
+        _write_atomic(Path(args.csv), lambda p: results[0][1].to_dataframe().to_csv(p, index=False))
     if args.plot:
-        _plot_stiffness(results, Path(args.plot))
+        _plot_stiffness(results, Path(args.plot), args)
     if args.json:
         _print_json(summaries if args.stage is None else summaries[0])
         return 0
@@ -134,6 +144,14 @@ def _cmd_stiffness(args) -> int:
               f"max {s['max_N_per_m'] / 1e9:.4f}  [1e9 N/m]   fluctuation {s['fluctuation_percent']:.2f} %")
         print(f"  eps_alpha {s['eps_alpha']:.4f}  eps_beta {s['eps_beta']:.4f}  eps_gamma {s['eps_gamma']:.4f}"
               f"   mesh frequency {s['mesh_frequency_Hz']:.2f} Hz")
+        if "faults" in s:
+            t2 = s["reduction_percent_t2"]
+            case = s["coupling_case"]
+            print(f"  fault: {'; '.join(s['faults'])}")
+            print(f"  healthy mean {s['healthy_mean_N_per_m'] / 1e9:.4f}, faulty min {s['faulty_min_N_per_m'] / 1e9:.4f}"
+                  f" [1e9 N/m]; largest drop {s['reduction_percent_max']:.2f} %, at t1 {s['reduction_percent_t1']:.2f} %"
+                  + (f", at t2 {t2:.2f} %" if t2 is not None else "")
+                  + (f"; coupling case {case} ({COUPLING_CASES[case]})" if case else ""))
         if args.iso:
             print(f"  ISO 6336-1: c_gamma_alpha {s['iso_c_gamma_alpha_N_per_mm_um']:.3f} N/(mm um) "
                   f"-> {s['iso_mesh_stiffness_N_per_m'] / 1e9:.4f} 1e9 N/m; potential energy "
@@ -141,19 +159,108 @@ def _cmd_stiffness(args) -> int:
     return 0
 
 
-def _plot_stiffness(results, path: Path):
+def _cli_faults(args, stage):
+    """The fault given by --crack/--pitting (on --faulty-gear, --tooth, --half), else the case's faults."""
+    from geardyn.faults import RootCrack, ToothFault
+    from geardyn.io.case import halves_of
+
+    if args.crack is None and args.pitting is None:
+        if args.half is not None or args.tooth != 0:
+            raise GeardynError("--half and --tooth place a fault: add --crack PCT or --pitting LEVEL")
+        return stage.faults
+    if args.half is not None and stage.geometry.kind != "herringbone":
+        raise GeardynError(f"--half {args.half}: stage {stage.index} is {stage.geometry.kind}; only herringbone "
+                           "gears have halves")
+    crack = None
+    if args.crack is not None:
+        if not 0 <= args.crack <= 100:
+            raise GeardynError(f"--crack {args.crack:g}: the crack level is a percentage of q_max, 0 to 100")
+        crack = RootCrack(args.crack / 100)
+    return [ToothFault(args.faulty_gear, args.tooth, halves_of(args.half), crack, args.pitting or ())]
+
+
+def _cmd_faults_table(args) -> int:
+    from geardyn.io.case import halves_of
+    from geardyn.studies import fault_table
+    from geardyn.train import Train
+
+    train = Train.from_case(args.case)
+    try:
+        stage = train.stage(args.stage)
+    except IndexError as err:
+        raise GeardynError(str(err)) from None
+    if args.half is not None and stage.geometry.kind != "herringbone":
+        raise GeardynError(f"--half {args.half}: stage {stage.index} is {stage.geometry.kind}; only herringbone "
+                           "gears have halves")
+    if not 0 <= args.tooth < getattr(stage.geometry, args.faulty_gear).teeth:
+        raise GeardynError(f"--tooth {args.tooth}: the {args.faulty_gear} has teeth 0 to "
+                           f"{getattr(stage.geometry, args.faulty_gear).teeth - 1}")
+    rows = fault_table(stage, args.faulty_gear, args.tooth, halves_of(args.half), positions=args.positions,
+                       slices=args.slices, instant=args.instant)
+    if args.csv:
+        import pandas as pd
+
+        _write_atomic(Path(args.csv), lambda p: pd.DataFrame(rows).to_csv(p, index=False))
+    if args.json:
+        _print_json({"stage": stage.name, "instant": args.instant, "rows": rows})
+        return 0
+    print(f"Crack x pitting stiffness reductions (seed Table 3 analog), {stage.name}, {args.faulty_gear} tooth "
+          f"{args.tooth}, at instant {args.instant}; seed values in brackets")
+    print(f"{'crack':>13} {'pitting':>13} {'pitting %':>15} {'crack %':>15} {'coupled %':>15} "
+          f"{'pit. infl. %':>15} {'crack infl. %':>15} case")
+
+    def cell(value, seed):
+        return f"{'-' if value is None else f'{value:.2f}'} ({seed:.2f})".rjust(15)
+
+    for r in rows:
+        print(f"{r['crack']:>13} {r['pitting']:>13} "
+              f"{cell(r['pitting_reduction_percent'], r['seed_pitting_reduction_percent'])} "
+              f"{cell(r['crack_reduction_percent'], r['seed_crack_reduction_percent'])} "
+              f"{cell(r['coupled_reduction_percent'], r['seed_coupled_reduction_percent'])} "
+              f"{cell(r['pitting_influence_percent'], r['seed_pitting_influence_percent'])} "
+              f"{cell(r['crack_influence_percent'], r['seed_crack_influence_percent'])} {r['coupling_case']}")
+    print("Influence ratios are Delta_P/Delta_T and Delta_C/Delta_T: they need not sum to 100 % (docs/theory.md).")
+    return 0
+
+
+def _plot_stiffness(results, path: Path, args):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(results), 1, figsize=(7, 3.2 * len(results)), squeeze=False)
-    for ax, k in zip(axes[:, 0], results):
-        k.plot(ax=ax, periods=2.0)
-        ax.set_title(f"{k.info.get('stage_name', '')}: {k.stage.kind}, normal TVMS over two mesh periods")
+    from geardyn.faults import engagement_window
+
+    fig, axes = plt.subplots(len(results), 1, figsize=(8, 3.4 * len(results)), squeeze=False)
+    for ax, (stage, k, faults) in zip(axes[:, 0], results):
+        name = k.info.get("stage_name", "")
+        if not faults and not args.revolution:
+            k.plot(ax=ax, periods=2.0)
+            ax.set_title(f"{name}: {k.stage.kind}, normal TVMS over two mesh periods")
+            continue
+        healthy = stage.mesh_stiffness(slices=args.slices, pinion_angle=k.angle, hertz=args.hertz, faults=())
+        ax.plot(k.time * 1e3, healthy.total / 1e9, color="0.5", lw=0.8, label="healthy")
+        if faults:
+            ax.plot(k.time * 1e3, k.total / 1e9, color="C3", lw=0.9, label="faulty")
+            for f in faults:
+                window = engagement_window(stage.geometry, f.member, f.tooth, 8)
+                ax.axvspan(window[0] / stage.pinion_speed * 1e3, window[-1] / stage.pinion_speed * 1e3,
+                           color="C3", alpha=0.12, label=f"{f.member} tooth {f.tooth} in mesh")
+        member = faults[0].member if faults else args.faulty_gear
+        ax.set_title(f"{name}: normal TVMS over one revolution of the {member}"
+                     + (f" ({'; '.join(f.describe() for f in faults)})" if faults else ""), fontsize="small")
+        ax.set_xlabel("time [ms]")
+        ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
+        ax.legend(loc="lower right", fontsize="small")
     fig.tight_layout()
     _write_atomic(path, lambda p: fig.savefig(p, format=path.suffix.lstrip(".") or "png", dpi=120))
     plt.close(fig)
+
+
+def _add_fault_placement(p):
+    p.add_argument("--faulty-gear", choices=["pinion", "gear"], default="pinion", help="gear with the fault (pinion)")
+    p.add_argument("--half", choices=["left", "right", "both"], help="herringbone half with the fault (left)")
+    p.add_argument("--tooth", type=int, default=0, help="faulty tooth number (0)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -175,7 +282,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--iso", action="store_true", help="add the ISO 6336-1 mean stiffness")
     p.add_argument("--groove-widths", type=_float_list, metavar="MM,MM,...",
                    help="relief-groove width study (seed Table 1 analog)")
+    _add_fault_placement(p)
+    p.add_argument("--crack", type=float, metavar="PCT", help="root crack level, %% of q_max (seed: 10, 30, 50, 70)")
+    p.add_argument("--pitting", choices=["slight", "transitional", "moderate", "severe"],
+                   help="pitting level of the seed's Table 2, in the default layout")
+    p.add_argument("--revolution", action="store_true", help="TVMS over one revolution of the faulty gear")
     p.set_defaults(func=_cmd_stiffness)
+
+    pf = sub.add_parser("faults", help="fault studies")
+    fsub = pf.add_subparsers(dest="faults_command", required=True, parser_class=_Parser)
+    pt = fsub.add_parser("table", help="crack x pitting reductions (seed Table 3 analog)")
+    pt.add_argument("case", help="case file (TOML) or built-in case name")
+    pt.add_argument("--stage", type=_positive_int, default=1, help="stage number (1)")
+    pt.add_argument("--slices", type=_positive_int, default=64, help="slices per half (64)")
+    pt.add_argument("--positions", type=_positive_int, default=256, help="positions per mesh period (256)")
+    pt.add_argument("--instant", choices=["t1", "t2", "max"], default="t1",
+                    help="t1/t2: the tooth meets the first/second row of pits; max: largest coupled drop")
+    _add_fault_placement(pt)
+    pt.add_argument("--json", action="store_true", help="print JSON")
+    pt.add_argument("--csv", metavar="FILE", help="write the table as CSV")
+    pt.set_defaults(func=_cmd_faults_table)
     return parser
 
 

@@ -585,3 +585,20 @@ def tooth_profile(gear: GearGeometry, n_involute: int = 2000, n_straight: int = 
     else:
         X, h = X_inv, h_inv
     return ToothProfile(X=X, half_thickness=h, root_position=float(X[0]))
+
+
+def slice_centres(face_width: float, slices: int) -> np.ndarray:
+    """Face-width coordinates ``y_j = (j + 1/2) b / N`` of the slice centres [m], shape (N,).
+
+    ``y`` runs from the inner (relief-groove) end of a herringbone half outward, or from one face
+    of a spur or helical gear.
+    """
+    return (np.arange(slices) + 0.5) * (face_width / slices)
+
+
+def pitch_point_height(pair: PairGeometry, member: Literal["pinion", "gear"], profile: ToothProfile) -> float:
+    """Height above the root section of the pitch-point contact on the pinion's or the gear's tooth [m]."""
+    s = pair.pitch_point
+    gear, u = ((pair.pinion, pair.roll_angle_pinion(s)) if member == "pinion"
+               else (pair.gear, pair.roll_angle_gear(s)))
+    return float(gear.contact_position(u) - profile.root_position)

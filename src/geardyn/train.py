@@ -20,9 +20,10 @@ from typing import Sequence
 import numpy as np
 
 from geardyn.geometry import StageGeometry
-from geardyn.io.case import Case, gear_material, load_case, stage_geometry
+from geardyn.io.case import Case, gear_material, load_case, stage_faults, stage_geometry
 from geardyn.materials import Material
-from geardyn.stiffness.mesh import MeshStiffness, StiffnessOptions, ToothDamage, ToothModel, stage_mesh_stiffness
+from geardyn.faults import ToothFault
+from geardyn.stiffness.mesh import MeshStiffness, PairModel, StiffnessOptions, ToothModel, stage_mesh_stiffness
 
 __all__ = ["Train", "Stage"]
 
@@ -37,6 +38,8 @@ class Stage:
     name : str
     geometry : StageGeometry
     pinion_material, gear_material : Material
+    faults : list of ToothFault
+        The case file's faults on this stage.
     pinion_speed : float
         Pinion speed [rad/s].
     pinion_torque : float
@@ -52,11 +55,17 @@ class Stage:
         self.gear_material: Material = gear_material(case, index - 1, "gear")
         self.pinion_speed = pinion_speed
         self.pinion_torque = pinion_torque
-        self._tooth_models: dict[int, tuple[ToothModel, ToothModel]] = {}
+        self.faults: list[ToothFault] = stage_faults(case, index - 1)
+        self._pair_models: dict[int, PairModel] = {}
 
     def __repr__(self):
         p, g = self.geometry.pinion, self.geometry.gear
         return f"<Stage {self.index} '{self.name}': {self.geometry.kind} z = {p.teeth}/{g.teeth}>"
+
+    @property
+    def revolution_periods(self) -> dict[str, int]:
+        """Mesh periods in one revolution of the pinion and of the gear."""
+        return {"pinion": self.geometry.pinion.teeth, "gear": self.geometry.gear.teeth}
 
     @property
     def gear_speed(self) -> float:
@@ -73,17 +82,18 @@ class Stage:
         """Static normal mesh load of the stage ``T / (r_b1 cos(beta_b))`` [N] (both halves)."""
         return self.pinion_torque / (self.geometry.pinion.base_radius * np.cos(self.geometry.pair.base_helix_angle))
 
-    def tooth_models(self, profile_nodes: int = 2000) -> tuple[ToothModel, ToothModel]:
-        """Tabulated healthy pinion and gear teeth (cached per resolution)."""
-        if profile_nodes not in self._tooth_models:
-            self._tooth_models[profile_nodes] = (
+    def pair_model(self, profile_nodes: int = 2000) -> PairModel:
+        """The pair with healthy pinion and gear teeth tabulated (cached per resolution)."""
+        if profile_nodes not in self._pair_models:
+            self._pair_models[profile_nodes] = PairModel.build(
+                self.geometry.pair,
                 ToothModel.build(self.geometry.pinion, self.pinion_material, profile_nodes),
                 ToothModel.build(self.geometry.gear, self.gear_material, profile_nodes),
             )
-        return self._tooth_models[profile_nodes]
+        return self._pair_models[profile_nodes]
 
     def mesh_stiffness(self, slices: int = 64, positions: int = 256, periods: float = 1.0,
-                       hertz: str = "linear", damages: Sequence[ToothDamage] = (),
+                       hertz: str = "linear", faults: Sequence[ToothFault] | None = None,
                        options: StiffnessOptions | None = None, pinion_angle=None) -> MeshStiffness:
         """Normal TVMS of this stage at its operating point (see
         :func:`geardyn.stiffness.mesh.stage_mesh_stiffness`).
@@ -97,18 +107,21 @@ class Stage:
         periods : float
             Mesh periods covered.
         hertz : {"linear", "nonlinear"}
-        damages : sequence of ToothDamage
+        faults : sequence of ToothFault, optional
+            Tooth faults (crack, pits) on named teeth; default the case's faults (``stage.faults``);
+            ``()`` for the healthy stage.
         options : StiffnessOptions, optional
             Overrides ``slices`` and ``hertz``.
         pinion_angle : ndarray, optional
             Explicit pinion angles [rad].
         """
         opts = options or StiffnessOptions(slices=slices, hertz=hertz)
+        faults = self.faults if faults is None else faults
         return stage_mesh_stiffness(
             self.geometry, self.pinion_material, self.gear_material,
             pinion_angle=pinion_angle, positions=positions, periods=periods,
-            pinion_speed=self.pinion_speed, options=opts, damages=damages,
-            stage_load=self.normal_load, tooth_models=self.tooth_models(opts.profile_nodes),
+            pinion_speed=self.pinion_speed, options=opts, faults=faults,
+            stage_load=self.normal_load, pair_model=self.pair_model(opts.profile_nodes),
             info={"stage_name": self.name, "stage_index": self.index},
         )
 

@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from geardyn.errors import CaseError, GeardynError
+from geardyn.faults import Pit, RootCrack, ToothFault, damaged_teeth
 from geardyn.geometry import GearGeometry, StageGeometry
 from geardyn.materials import Material
 
@@ -30,7 +31,9 @@ __all__ = [
     "parse_case",
     "builtin_cases",
     "stage_geometry",
+    "stage_faults",
     "gear_material",
+    "halves_of",
 ]
 
 
@@ -73,6 +76,49 @@ class GearSpec(_Spec):
     material: MaterialSpec | None = None
 
 
+class PitSpec(_Spec):
+    """One explicit pit of a ``pitting`` fault."""
+
+    y_mm: Annotated[float, Field(ge=0, le=5000)]
+    height_mm: Annotated[float, Field(ge=0, le=500)]
+    radius_mm: Annotated[float, Field(ge=0, le=50)]
+    depth_mm: Annotated[float, Field(ge=0, le=50)]
+
+
+class _FaultSpec(_Spec):
+    gear: Literal["pinion", "gear"] = "pinion"
+    half: Literal["left", "right", "both"] | None = None
+    tooth: Annotated[int, Field(ge=0, le=1000)] = 0
+
+
+class CrackSpec(_FaultSpec):
+    """``[[stage.fault]] kind = "crack"``: a straight root crack (docs/theory.md, faults)."""
+
+    kind: Literal["crack"]
+    level_percent: Annotated[float, Field(ge=0, le=100)]
+    angle_deg: Annotated[float, Field(gt=0, lt=90)] = 45.0
+    width_profile: Literal["uniform", "partial", "through"] = "uniform"
+    width_percent: Annotated[float, Field(gt=0, le=100)] = 100.0
+    end_level_percent: Annotated[float, Field(ge=0, le=100)] = 0.0
+
+
+class PittingSpec(_FaultSpec):
+    """``[[stage.fault]] kind = "pitting"``: a seed level or explicit pits."""
+
+    kind: Literal["pitting"]
+    level: Literal["slight", "transitional", "moderate", "severe"] | None = None
+    pits: list[PitSpec] | None = None
+
+    @model_validator(mode="after")
+    def _level_or_pits(self):
+        if (self.level is None) == (self.pits is None):
+            raise ValueError("a pitting fault needs exactly one of 'level' or 'pits'")
+        return self
+
+
+FaultSpec = Annotated[CrackSpec | PittingSpec, Field(discriminator="kind")]
+
+
 class StageSpec(_Spec):
     """``[[stage]]``: one gear stage."""
 
@@ -86,6 +132,7 @@ class StageSpec(_Spec):
     stagger_mm: Annotated[float, Field(ge=-100, le=100)] = 0.0
     pinion: GearSpec
     gear: GearSpec
+    fault: list[FaultSpec] = []
 
     @model_validator(mode="after")
     def _kind_consistency(self):
@@ -98,6 +145,10 @@ class StageSpec(_Spec):
                 f"relief_groove_width_mm = {self.relief_groove_width_mm}: only herringbone stages have a groove")
         if self.kind != "herringbone" and self.stagger_mm != 0:
             raise ValueError(f"stagger_mm = {self.stagger_mm}: only herringbone stages have a stagger")
+        for i, f in enumerate(self.fault):
+            if f.half is not None and self.kind != "herringbone":
+                raise ValueError(f"fault[{i}].half = {f.half!r}: a {self.kind} gear has no halves "
+                                 "(only herringbone gears have a left and a right half)")
         if self.relief_groove_width_mm >= self.face_width_mm:
             raise ValueError(
                 f"relief_groove_width_mm = {self.relief_groove_width_mm}: must be below face_width_mm "
@@ -159,7 +210,9 @@ def parse_case(data: dict, source: str = "<case>") -> Case:
         raise CaseError(_format_validation_error(err, source)) from None
     for i, _ in enumerate(case.stage):
         try:
-            stage_geometry(case, i).pair
+            geo = stage_geometry(case, i)
+            for fault in stage_faults(case, i):
+                damaged_teeth(fault, geo, slices=4)
         except GeardynError as err:
             raise CaseError(f"{source}: stage[{i}] ({case.stage[i].name}): {err}") from None
     return case
@@ -233,3 +286,31 @@ def stage_geometry(case: Case, stage_index: int) -> StageGeometry:
         relief_groove_radius_gear=mm(st.gear.relief_groove_radius_mm),
         stagger=st.stagger_mm * 1e-3,
     )
+
+
+def halves_of(half: str | None) -> tuple[int, ...]:
+    """Case-file ``half`` -> half indices: ``left``/None -> (0,), ``right`` -> (1,), ``both`` -> (0, 1)."""
+    return {None: (0,), "left": (0,), "right": (1,), "both": (0, 1)}[half]
+
+
+def stage_faults(case: Case, stage_index: int) -> list[ToothFault]:
+    """The SI :class:`~geardyn.faults.ToothFault` list of a stage's ``[[stage.fault]]`` entries.
+
+    A crack entry and a pitting entry on the same gear, tooth and half become one fault (the
+    crack-pitting coupling); two cracks or two pitting entries on one tooth are refused.
+    """
+    groups: dict[tuple, dict] = {}
+    for i, f in enumerate(case.stage[stage_index].fault):
+        key = (f.gear, f.tooth, halves_of(f.half))
+        group = groups.setdefault(key, {})
+        if f.kind in group:
+            raise CaseError(f"{case.source}: stage[{stage_index}].fault[{i}]: a second {f.kind} on {f.gear} tooth "
+                            f"{f.tooth} of the same half; describe all pits of a tooth in one entry")
+        if f.kind == "crack":
+            group["crack"] = RootCrack(f.level_percent / 100, np.deg2rad(f.angle_deg), f.width_profile,
+                                       f.width_percent / 100, f.end_level_percent / 100)
+        else:
+            group["pitting"] = f.level if f.level is not None else tuple(
+                Pit(p.y_mm * 1e-3, p.height_mm * 1e-3, p.radius_mm * 1e-3, p.depth_mm * 1e-3) for p in f.pits)
+    return [ToothFault(member, tooth, halves, g.get("crack"), g.get("pitting", ()))
+            for (member, tooth, halves), g in groups.items()]

@@ -18,7 +18,7 @@ from geardyn.stiffness.components import (
 from geardyn.stiffness.mesh import (
     MeshStiffness,
     StiffnessOptions,
-    ToothDamage,
+    PairModel,
     ToothModel,
     half_mesh_stiffness,
     mesh_angles,
@@ -36,7 +36,7 @@ __all__ = [
     "shear_compliance",
     "MeshStiffness",
     "StiffnessOptions",
-    "ToothDamage",
+    "PairModel",
     "ToothModel",
     "half_mesh_stiffness",
     "mesh_angles",

@@ -49,6 +49,7 @@ __all__ = [
     "SAINSOT_VALIDITY",
     "SectionIntegrals",
     "section_integrals",
+    "cantilever_compliances",
     "bending_compliance",
     "shear_compliance",
     "axial_compliance",
@@ -171,12 +172,35 @@ def _contact(gear: GearGeometry, profile: ToothProfile, roll_angle):
     return alpha1, x_c
 
 
+def cantilever_compliances(gear, profile, integrals, roll_angle, youngs_modulus, poisson_ratio,
+                           face_width=1.0, rows=None):
+    """Bending, shear and axial compliance of one tooth at once (one interpolation) [m/N].
+
+    See :func:`bending_compliance`, :func:`shear_compliance` and :func:`axial_compliance` for the
+    formulas and parameters.
+
+    Returns
+    -------
+    (bending, shear, axial) : tuple of ndarray  [m/N]
+    """
+    alpha1, x_c = _contact(gear, profile, roll_angle)
+    J0, J1, J2, K0 = integrals.at(x_c, rows)
+    c, s = np.cos(alpha1), np.sin(alpha1)
+    a = gear.base_radius - profile.root_position * c
+    EL = youngs_modulus * face_width
+    G = shear_modulus(youngs_modulus, poisson_ratio)
+    bending = (a * a * J0 - 2 * a * c * J1 + c * c * J2) / EL
+    shear = 1.2 * c * c * K0 / (G * face_width)
+    axial = s * s * K0 / EL
+    return bending, shear, axial
+
+
 def bending_compliance(gear, profile, integrals, roll_angle, youngs_modulus, face_width=1.0, rows=None):
     """Bending compliance ``1/k_b`` of one tooth for a contact at flank roll angle ``u`` [m/N].
 
     ``1/k_b = [a^2 J_0 - 2 a cos(a_1) J_1 + cos^2(a_1) J_2] / (E L)`` with
-    ``a = r_b - X_r cos(alpha_1)``: the x-form of MODEL.md §2.1 (Yang & Lin 1987; Tian 2004
-    eq. 3.x) expanded about the root section.
+    ``a = r_b - X_r cos(alpha_1)``: the x-form of MODEL.md §2.1 (Yang & Lin 1987; Tian 2004)
+    expanded about the root section.
 
     Parameters
     ----------
@@ -195,11 +219,7 @@ def bending_compliance(gear, profile, integrals, roll_angle, youngs_modulus, fac
     -------
     ndarray  [m/N], shape of ``roll_angle``
     """
-    alpha1, x_c = _contact(gear, profile, roll_angle)
-    J0, J1, J2, _ = integrals.at(x_c, rows)
-    c = np.cos(alpha1)
-    a = gear.base_radius - profile.root_position * c
-    return (a * a * J0 - 2 * a * c * J1 + c * c * J2) / (youngs_modulus * face_width)
+    return cantilever_compliances(gear, profile, integrals, roll_angle, youngs_modulus, 0.0, face_width, rows)[0]
 
 
 def shear_compliance(gear, profile, integrals, roll_angle, youngs_modulus, poisson_ratio, face_width=1.0,
@@ -208,17 +228,13 @@ def shear_compliance(gear, profile, integrals, roll_angle, youngs_modulus, poiss
 
     Parameters as :func:`bending_compliance`, plus ``poisson_ratio`` [-] for ``G = E / (2 (1 + nu))``.
     """
-    alpha1, x_c = _contact(gear, profile, roll_angle)
-    K0 = integrals.at(x_c, rows)[3]
-    G = shear_modulus(youngs_modulus, poisson_ratio)
-    return 1.2 * np.cos(alpha1) ** 2 * K0 / (G * face_width)
+    return cantilever_compliances(gear, profile, integrals, roll_angle, youngs_modulus, poisson_ratio,
+                                  face_width, rows)[1]
 
 
 def axial_compliance(gear, profile, integrals, roll_angle, youngs_modulus, face_width=1.0, rows=None):
     """Axial-compression compliance ``1/k_a = sin^2(alpha_1) int dx / (E A_x)`` [m/N] (MODEL.md §2.1)."""
-    alpha1, x_c = _contact(gear, profile, roll_angle)
-    K0 = integrals.at(x_c, rows)[3]
-    return np.sin(alpha1) ** 2 * K0 / (youngs_modulus * face_width)
+    return cantilever_compliances(gear, profile, integrals, roll_angle, youngs_modulus, 0.0, face_width, rows)[2]
 
 
 def sainsot_coefficients(gear: GearGeometry, warn: bool = True) -> dict[str, float]:

@@ -14,8 +14,8 @@ normal (the dynamic model's direction) is ``K_n = K_t / cos^2(beta_b)`` (MODEL.m
 herringbone stage has two halves of opposite hand with ``y`` measured from the relief groove
 outward, so without stagger both halves have the same TVMS (MODEL.md §5.5).
 
-Damaged teeth are described by :class:`ToothDamage`: the sections (per slice) and the contact
-bands a fault changes. This module integrates whatever sections it is given; it knows nothing of
+Damaged teeth arrive as :class:`geardyn.faults.DamagedTooth`: the sections (per slice) and the
+contact bands a fault changes. This module integrates whatever sections it is given; it knows nothing of
 cracks or pits.
 
 References
@@ -33,24 +33,30 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-from geardyn.geometry import GearGeometry, PairGeometry, StageGeometry, ToothProfile, tooth_profile
+from geardyn.faults.damage import DamagedTooth, ToothFault, faults_for_stage
+from geardyn.geometry import (
+    GearGeometry,
+    PairGeometry,
+    StageGeometry,
+    ToothProfile,
+    slice_centres,
+    tooth_profile,
+)
 from geardyn.materials import Material
 from geardyn.stiffness.components import (
     SectionIntegrals,
-    axial_compliance,
-    bending_compliance,
+    cantilever_compliances,
     fillet_foundation_compliance,
     hertz_stiffness_linear,
     hertz_stiffness_nonlinear,
     sainsot_coefficients,
     section_integrals,
-    shear_compliance,
 )
 
 __all__ = [
     "StiffnessOptions",
     "ToothModel",
-    "ToothDamage",
+    "PairModel",
     "HalfMeshStiffness",
     "MeshStiffness",
     "half_mesh_stiffness",
@@ -123,10 +129,9 @@ class ToothModel:
         ``integrals``/``rows`` select damaged sections (one row per slice); default healthy.
         """
         I = self.integrals if integrals is None else integrals
-        E, nu = self.material.youngs_modulus, self.material.poisson_ratio
-        return (bending_compliance(self.gear, self.profile, I, roll_angle, E, rows=rows)
-                + shear_compliance(self.gear, self.profile, I, roll_angle, E, nu, rows=rows)
-                + axial_compliance(self.gear, self.profile, I, roll_angle, E, rows=rows))
+        b, s, a = cantilever_compliances(self.gear, self.profile, I, roll_angle, self.material.youngs_modulus,
+                                         self.material.poisson_ratio, rows=rows)
+        return b + s + a
 
     def foundation_compliance(self, roll_angle):
         """Sainsot fillet-foundation compliance of a unit face width [m^2/N]."""
@@ -139,32 +144,42 @@ class ToothModel:
 
 
 @dataclass(frozen=True)
-class ToothDamage:
-    """The sections and contact that a fault changes on one tooth of one gear in one half.
+class PairModel:
+    """A meshing pair with both teeth tabulated along the path of contact.
 
-    Parameters
-    ----------
-    member : {"pinion", "gear"}
-    tooth : int
-        Tooth number on that gear, ``0 <= tooth < z``. Tooth ``n mod z`` meets the mating gear at
-        mesh index ``n``; tooth 0 of both gears enters contact at ``t = 0``.
-    half : int
-        Mesh index within the stage: 0 (left half, or the only mesh) or 1 (right half).
-    integrals : SectionIntegrals
-        Damaged section integrals, one row per slice (shape ``(slices, n)``).
-    contact_lost : ndarray of shape (slices, k, 2), optional
-        Height intervals ``[x_lo, x_hi]`` [m] above the root in which a slice has no contact (a
-        pit at the contact). Slices whose contact height falls inside carry no load.
-    description : str
-        Human-readable summary for reports.
+    ``pinion_table`` and ``gear_table`` hold each flank's healthy compliance of a unit width
+    (bending + shear + axial + fillet foundation) [m^2/N] on ``table_points`` equal steps of ``s``
+    over ``[0, g_alpha]``. The compliances are smooth in ``s``, so linear interpolation on 4097
+    points is exact to ~1e-9 relative; a healthy TVMS is then one interpolation per slice and pair.
+    Damaged slices are evaluated exactly from their own sections.
     """
 
-    member: Literal["pinion", "gear"]
-    tooth: int
-    half: int
-    integrals: SectionIntegrals
-    contact_lost: np.ndarray | None = None
-    description: str = ""
+    pair: PairGeometry
+    pinion: ToothModel
+    gear: ToothModel
+    s_table: np.ndarray
+    pinion_table: np.ndarray
+    gear_table: np.ndarray
+
+    @classmethod
+    def build(cls, pair: PairGeometry, pinion: ToothModel, gear: ToothModel, table_points: int = 4097) -> "PairModel":
+        s = np.linspace(0.0, pair.path_of_contact, table_points)
+        u1, u2 = pair.roll_angle_pinion(s), pair.roll_angle_gear(s)
+        return cls(pair, pinion, gear, s,
+                   pinion.tooth_compliance(u1) + pinion.foundation_compliance(u1),
+                   gear.tooth_compliance(u2) + gear.foundation_compliance(u2))
+
+    def flank(self, member: str) -> ToothModel:
+        return self.pinion if member == "pinion" else self.gear
+
+    def roll_angle(self, member: str, s):
+        return self.pair.roll_angle_pinion(s) if member == "pinion" else self.pair.roll_angle_gear(s)
+
+    def hertz_compliance(self) -> float:
+        """Linear Hertz compliance of a unit width [m^2/N]."""
+        mp, mg = self.pinion.material, self.gear.material
+        return 1.0 / float(hertz_stiffness_linear(1.0, mp.youngs_modulus, mp.poisson_ratio,
+                                                  mg.youngs_modulus, mg.poisson_ratio))
 
 
 @dataclass(frozen=True)
@@ -189,106 +204,147 @@ class HalfMeshStiffness:
     pairs_in_contact: np.ndarray
 
 
-def _slice_offsets(pair: PairGeometry, slices: int):
-    dy = pair.face_width / slices
-    y = (np.arange(slices) + 0.5) * dy
-    return dy, y * np.tan(pair.base_helix_angle)
-
-
 def half_mesh_stiffness(
-    pair: PairGeometry,
-    pinion: ToothModel,
-    gear: ToothModel,
+    model: PairModel,
     pinion_angle,
     options: StiffnessOptions = StiffnessOptions(),
-    damages: Sequence[ToothDamage] = (),
+    damages: Sequence[DamagedTooth] = (),
     normal_load: float | None = None,
     phase: float = 0.0,
+    chunk: int = 2048,
 ) -> HalfMeshStiffness:
     """Transverse TVMS of one helical half (MODEL.md §5.1-§5.3), vectorised over angles and slices.
 
     Parameters
     ----------
-    pair : PairGeometry
-    pinion, gear : ToothModel
-        Tabulated teeth of the driving and the driven gear.
+    model : PairModel
+        The pair with both teeth tabulated.
     pinion_angle : ndarray, shape (P,)
         Pinion rotation from the reference position [rad]; the global contact coordinate is
         ``sigma = r_b1 * angle + phase``.
     options : StiffnessOptions
-    damages : sequence of ToothDamage
-        Damaged teeth of this half (their ``half`` is not checked here).
+    damages : sequence of DamagedTooth
+        Damaged teeth of this half (their ``half`` is not checked here); their slice count must be
+        ``options.slices``.
     normal_load : float, optional
         Normal load of this half [N]; required for ``options.hertz == "nonlinear"``.
     phase : float
         Shift of the contact coordinate [m] (stagger of a herringbone half).
+    chunk : int
+        Angles evaluated at once (bounds the memory of long revolutions).
 
     Returns
     -------
     HalfMeshStiffness
     """
+    if options.hertz == "nonlinear" and (normal_load is None or not normal_load > 0):
+        raise ValueError("the nonlinear Hertz model needs the normal load of the mesh (> 0 N)")
     angle = np.atleast_1d(np.asarray(pinion_angle, dtype=float))
-    pbt, g_alpha = pair.base_pitch, pair.path_of_contact
-    dy, offsets = _slice_offsets(pair, options.slices)
-    n_cand = int(np.ceil((g_alpha + offsets[-1] + offsets[0]) / pbt)) + 1
-    sigma = pinion.gear.base_radius * angle + phase
-    n_max = np.floor(sigma / pbt).astype(np.int64)
-    mesh_index = n_max[:, None] - np.arange(n_cand)[None, :]                       # (P, K)
-    s = sigma[:, None, None] - mesh_index[:, :, None] * pbt - offsets[None, None, :]  # (P, K, N)
-    in_contact = (s >= 0.0) & (s <= g_alpha)
-    s = np.clip(s, 0.0, g_alpha)
-    u1, u2 = pair.roll_angle_pinion(s), pair.roll_angle_gear(s)
-
-    c_pinion = pinion.tooth_compliance(u1)
-    c_gear = gear.tooth_compliance(u2)
-    slice_row = np.broadcast_to(np.arange(options.slices), s.shape)
-    for damage in damages:
-        model, u, comp, z = ((pinion, u1, c_pinion, pair.pinion.teeth) if damage.member == "pinion"
-                             else (gear, u2, c_gear, pair.gear.teeth))
-        hit = (np.mod(mesh_index, z) == damage.tooth)[:, :, None] & in_contact
-        hit = np.broadcast_to(hit, s.shape)
-        if not hit.any():
-            continue
-        comp[hit] = model.tooth_compliance(u[hit], damage.integrals, rows=slice_row[hit])
-        if damage.contact_lost is not None and damage.contact_lost.size:
-            x_c = model.contact_height(u[hit])
-            bands = damage.contact_lost[slice_row[hit]]                              # (M, k, 2)
-            lost = np.any((x_c[:, None] >= bands[..., 0]) & (x_c[:, None] <= bands[..., 1]), axis=1)
-            idx = tuple(a[lost] for a in np.nonzero(hit))
-            in_contact[idx] = False
-
-    compliance = (c_pinion + c_gear + pinion.foundation_compliance(u1) + gear.foundation_compliance(u2)
-                  + options.extra_foundation_compliance)
-    width = np.where(in_contact, dy, 0.0)
-    if options.hertz == "linear":
-        mp, mg = pinion.material, gear.material
-        c_hertz = 1.0 / hertz_stiffness_linear(1.0, mp.youngs_modulus, mp.poisson_ratio,
-                                               mg.youngs_modulus, mg.poisson_ratio)
-        pair_k = np.sum(width / (compliance + c_hertz), axis=2)
-    else:
-        if normal_load is None or not normal_load > 0:
-            raise ValueError("the nonlinear Hertz model needs the normal load of the mesh (> 0 N)")
-        pair_k = _pair_stiffness_nonlinear_hertz(compliance, width, pair, pinion, gear, normal_load)
+    prepared = []
+    for d in damages:
+        flank = model.flank(d.member)
+        if d.loaded_half_thickness.shape != (options.slices, flank.profile.X.size):
+            raise ValueError(f"damaged sections have shape {d.loaded_half_thickness.shape}; this computation "
+                             f"needs ({options.slices}, {flank.profile.X.size}) (slices, sections)")
+        prepared.append((d, section_integrals(flank.profile, d.loaded_half_thickness)))
+    parts = [_half_mesh_chunk(model, angle[i:i + chunk], options, prepared, normal_load, phase)
+             for i in range(0, angle.size, chunk)]
+    pair_k = np.concatenate([p[0] for p in parts])
     return HalfMeshStiffness(
         transverse=pair_k.sum(axis=1),
         pair_stiffness=pair_k,
-        mesh_index=mesh_index,
-        pairs_in_contact=np.count_nonzero(width.sum(axis=2) > 0, axis=1),
+        mesh_index=np.concatenate([p[1] for p in parts]),
+        pairs_in_contact=np.concatenate([p[2] for p in parts]),
     )
 
 
-def _pair_stiffness_nonlinear_hertz(compliance, width, pair, pinion, gear, normal_load):
+def _half_mesh_chunk(model: PairModel, angle, options, prepared, normal_load, phase):
+    pair = model.pair
+    pbt, g_alpha = pair.base_pitch, pair.path_of_contact
+    y = slice_centres(pair.face_width, options.slices)
+    dy = pair.face_width / options.slices
+    offsets = y * np.tan(pair.base_helix_angle)
+    n_cand = int(np.ceil((g_alpha + offsets[-1] + offsets[0]) / pbt)) + 1
+    sigma = pair.pinion.base_radius * angle + phase
+    mesh_index = np.floor(sigma / pbt).astype(np.int64)[:, None] - np.arange(n_cand)[None, :]   # (P, K)
+    s = sigma[:, None, None] - mesh_index[:, :, None] * pbt - offsets[None, None, :]          # (P, K, N)
+    # A slice spans s +- spread/2 along the line of action. Slices crossing an end of the path of
+    # contact count with the fraction of their width in contact, evaluated at the middle of that
+    # part: second-order accurate in dy and continuous in time (the plain midpoint rule jumps by a
+    # whole slice when one enters).
+    spread = dy * np.tan(pair.base_helix_angle)
+    if spread > 0:
+        lo, hi = np.maximum(s - spread / 2, 0.0), np.minimum(s + spread / 2, g_alpha)
+        fraction = np.clip((hi - lo) / spread, 0.0, 1.0)
+        s = np.clip(0.5 * (lo + hi), 0.0, g_alpha)
+    else:
+        fraction = ((s >= 0.0) & (s <= g_alpha)).astype(float)
+        s = np.clip(s, 0.0, g_alpha)
+    c_flank = {"pinion": np.interp(s, model.s_table, model.pinion_table),
+               "gear": np.interp(s, model.s_table, model.gear_table)}
+    for damage, integrals in prepared:
+        flank = model.flank(damage.member)
+        z = flank.gear.teeth
+        hit = np.broadcast_to(((mesh_index % z) == damage.tooth)[:, :, None], s.shape) & (fraction > 0)
+        if not hit.any():
+            continue
+        idx = np.nonzero(hit)
+        u = model.roll_angle(damage.member, s[idx])
+        c_flank[damage.member][idx] = (flank.tooth_compliance(u, integrals, rows=idx[2])
+                                       + flank.foundation_compliance(u))
+        if damage.contact_lost is not None and damage.contact_lost.size:
+            fraction[idx] *= 1.0 - _lost_contact_fraction(model, damage.member, s[idx], y[idx[2]], dy,
+                                                          damage.contact_lost)
+    fraction[fraction < 1e-12] = 0.0                      # round-off of "fully lost"
+    in_contact = fraction > 0
+
+    compliance = c_flank["pinion"] + c_flank["gear"] + options.extra_foundation_compliance
+    width = np.where(in_contact, dy * fraction, 0.0)
+    if options.hertz == "linear":
+        pair_k = np.sum(width / (compliance + model.hertz_compliance()), axis=2)
+    else:
+        pair_k = _pair_stiffness_nonlinear_hertz(compliance, width, model, normal_load)
+    return pair_k, mesh_index, np.count_nonzero(width.sum(axis=2) > 0, axis=1)
+
+
+def _lost_contact_fraction(model: PairModel, member: str, s, y_slice, dy, footprints):
+    """Fraction of each slice's contact line inside circular footprints (pits), shape of ``s``.
+
+    Within slice ``j`` the contact line is the segment ``x(y) = x_c + g (y - y_j)``,
+    ``|y - y_j| <= dy / 2``, with ``g = dx_c/dy = -tan(beta_b) dx_c/ds`` (the contact moves along the
+    line of action by ``-tan(beta_b)`` per unit face width) and ``dx_c/ds = +-u cos(alpha_1)`` on the
+    pinion / gear flank (from ``X_c = r_b [u sin(alpha_1) + cos(alpha_1)]``). Its intersection with
+    each circle ``(y - Y)^2 + (x - X)^2 <= R^2`` is the interval between the roots of a quadratic.
+    """
+    flank = model.flank(member)
+    u = model.roll_angle(member, s)
+    x_c = flank.contact_height(u)
+    dx_ds = (1.0 if member == "pinion" else -1.0) * u * np.cos(flank.gear.contact_angle(u))
+    g = -np.tan(model.pair.base_helix_angle) * dx_ds
+    lost = np.zeros_like(s)
+    for Y, X, R in footprints:
+        e = x_c - g * y_slice - X                       # x(y) - X = g y + e
+        a, b = 1.0 + g * g, g * e - Y
+        disc = b * b - a * (Y * Y + e * e - R * R)
+        root = np.sqrt(np.maximum(disc, 0.0))
+        lo, hi = (-b - root) / a, (-b + root) / a
+        overlap = np.minimum(hi, y_slice + dy / 2) - np.maximum(lo, y_slice - dy / 2)
+        lost += np.where(disc > 0, np.clip(overlap, 0.0, dy), 0.0) / dy
+    return np.clip(lost, 0.0, 1.0)
+
+
+def _pair_stiffness_nonlinear_hertz(compliance, width, model: PairModel, normal_load):
     """Pair-level Wang-Howard Hertz with load sharing by one fixed-point step (MODEL.md §4.2).
 
     ``L`` is the pair's contact-line length ``sum(dy) / cos(beta_b)``; its Hertz stiffness is
     spread over the pair's slices per unit face width.
     """
-    E1, E2 = pinion.material.youngs_modulus, gear.material.youngs_modulus
+    E1, E2 = model.pinion.material.youngs_modulus, model.gear.material.youngs_modulus
     E = 2 * E1 * E2 / (E1 + E2)            # equal materials: E; the fit is for one material
     width_pair = width.sum(axis=2)                                                 # (P, K)
     total = width_pair.sum(axis=1, keepdims=True)
     load = normal_load * np.divide(width_pair, total, out=np.zeros_like(width_pair), where=total > 0)
-    length = width_pair / np.cos(pair.base_helix_angle)
+    length = width_pair / np.cos(model.pair.base_helix_angle)
     for _ in range(2):                     # start from length share, then one load-share update
         k_h = hertz_stiffness_nonlinear(length, np.maximum(load, 1e-12), E)
         c_h = np.divide(width_pair, k_h, out=np.zeros_like(k_h), where=k_h > 0)    # per unit width
@@ -441,9 +497,10 @@ def stage_mesh_stiffness(
     periods: float = 1.0,
     pinion_speed: float = 2 * np.pi * 30,
     options: StiffnessOptions = StiffnessOptions(),
-    damages: Sequence[ToothDamage] = (),
+    faults: Sequence[ToothFault] = (),
+    damages: Sequence[DamagedTooth] = (),
     stage_load: float | None = None,
-    tooth_models: tuple[ToothModel, ToothModel] | None = None,
+    pair_model: PairModel | None = None,
     info: dict | None = None,
 ) -> MeshStiffness:
     """Normal TVMS of a spur, helical or herringbone stage (MODEL.md §5.3-§5.5).
@@ -461,11 +518,14 @@ def stage_mesh_stiffness(
     pinion_speed : float
         Pinion speed [rad/s], to convert angle to time.
     options : StiffnessOptions
-    damages : sequence of ToothDamage
+    faults : sequence of ToothFault
+        Tooth faults, turned into damaged sections with :func:`geardyn.faults.faults_for_stage`.
+    damages : sequence of DamagedTooth
+        Damaged sections given directly (in addition to ``faults``).
     stage_load : float, optional
         Normal mesh load of the whole stage [N], shared equally by the halves (nonlinear Hertz).
-    tooth_models : (ToothModel, ToothModel), optional
-        Pre-built teeth (to reuse across calls).
+    pair_model : PairModel, optional
+        Pre-built, tabulated pair (to reuse across calls).
     info : dict, optional
         Labels stored on the result.
 
@@ -474,25 +534,29 @@ def stage_mesh_stiffness(
     MeshStiffness
     """
     gear_material = pinion_material if gear_material is None else gear_material
-    if tooth_models is None:
-        tooth_models = (ToothModel.build(stage.pinion, pinion_material, options.profile_nodes),
-                        ToothModel.build(stage.gear, gear_material, options.profile_nodes))
+    pair = stage.pair
+    if pair_model is None:
+        pair_model = PairModel.build(pair, ToothModel.build(stage.pinion, pinion_material, options.profile_nodes),
+                                     ToothModel.build(stage.gear, gear_material, options.profile_nodes))
+    elif pair_model.pair != pair:  # same teeth, other face width (e.g. a groove-width variant)
+        pair_model = PairModel.build(pair, pair_model.pinion, pair_model.gear)
     if pinion_angle is None:
         pinion_angle = mesh_angles(stage.pinion.teeth, positions, periods)
     pinion_angle = np.asarray(pinion_angle, dtype=float)
-    pair = stage.pair
+    all_damages = list(damages) + faults_for_stage(
+        faults, stage, options.slices, {"pinion": pair_model.pinion.profile, "gear": pair_model.gear.profile})
     normal_factor = 1.0 / np.cos(pair.base_helix_angle) ** 2
     half_load = None if stage_load is None else stage_load / stage.halves
     halves = []
     for half in range(stage.halves):
         phase = stage.stagger if half == 1 else 0.0
-        result = half_mesh_stiffness(pair, *tooth_models, pinion_angle, options,
-                                     damages=[d for d in damages if d.half == half],
-                                     normal_load=half_load, phase=phase)
-        halves.append(result)
+        halves.append(half_mesh_stiffness(pair_model, pinion_angle, options,
+                                          damages=[d for d in all_damages if d.half == half],
+                                          normal_load=half_load, phase=phase))
     k_left = halves[0].transverse * normal_factor
     k_right = halves[1].transverse * normal_factor if stage.halves == 2 else np.zeros_like(k_left)
-    meta = {"slices": options.slices, "positions": positions, "hertz": options.hertz}
+    meta = {"slices": options.slices, "positions": positions, "hertz": options.hertz,
+            "damage": [d.description for d in all_damages]}
     meta.update(info or {})
     return MeshStiffness(
         angle=pinion_angle,

@@ -1,0 +1,123 @@
+"""Straight tooth-root crack (Tian 2004; Chen & Shao 2011; MODEL.md §6).
+
+The crack starts on the loaded (tension) side where the profile meets the root circle, at half
+thickness ``h_c`` (the root section's), and runs straight into the tooth at angle ``upsilon`` to the
+centreline direction. Its tip lies ``h_q = h_c - q sin(upsilon)`` from the centreline. A crack level
+``p`` is the crack length as a fraction of ``q_max = h_c / sin(upsilon)``, the path length to the
+centreline, so ``h_q = (1 - p) h_c`` whatever the angle (MODEL.md §6.1 resolves the seed's
+ambiguous "q_max" this way).
+
+Section rule (Tian 2004; Chen & Shao 2011): every section whose healthy half thickness exceeds
+``h_q`` keeps only ``h_q`` on the loaded side, ``A_x = (h_x + h_q) L``,
+``I_x = (h_x + h_q)^3 L / 12``. The crack-affected band runs from the root up to the height where
+the profile's half thickness falls to ``h_q``. Along the face width each slice has its own crack
+length (Chen & Shao 2011 propagation profiles, MODEL.md §6.2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from geardyn.errors import FaultError
+from geardyn.geometry import ToothProfile
+
+__all__ = ["CRACK_LEVELS", "RootCrack"]
+
+#: The seed's four crack levels, as fractions of ``q_max``.
+CRACK_LEVELS: dict[str, float] = {"slight": 0.1, "transitional": 0.3, "moderate": 0.5, "severe": 0.7}
+
+WidthProfile = Literal["uniform", "partial", "through"]
+
+
+@dataclass(frozen=True)
+class RootCrack:
+    """A straight root crack on one tooth.
+
+    Parameters
+    ----------
+    level : float
+        Crack length over ``q_max`` at ``y = 0`` [-], 0 to 1 (the seed's 10-70 % are 0.1-0.7).
+    angle : float
+        Crack angle ``upsilon`` to the tooth centreline direction [rad] (45 deg typical). With
+        the level defined on ``q_max`` it does not change ``h_q``; it is kept for reporting and for
+        models that trace the crack path.
+    width_profile : {"uniform", "partial", "through"}
+        ``uniform``: the same level across the face width. ``partial``: a crack of width ``W_c``
+        from ``y = 0``, ``p(y) = p_0 sqrt(1 - y / W_c)`` (Chen & Shao 2011). ``through``: across the
+        whole width with end levels ``p_0`` and ``p_1``, ``p(y) = sqrt(p_0^2 + (p_1^2 - p_0^2) y / b)``.
+    width_fraction : float
+        ``W_c / b`` for ``partial`` [-].
+    end_level : float
+        ``p_1`` for ``through`` [-].
+    """
+
+    level: float
+    angle: float = np.deg2rad(45.0)
+    width_profile: WidthProfile = "uniform"
+    width_fraction: float = 1.0
+    end_level: float = 0.0
+
+    def __post_init__(self):
+        if not 0.0 <= self.level <= 1.0:
+            raise FaultError(f"crack level = {self.level * 100:g} %: allowed 0 to 100 %")
+        if not 0.0 < self.angle < np.pi / 2:
+            raise FaultError(f"crack angle = {np.rad2deg(self.angle):g} deg: allowed between 0 and 90 deg")
+        if self.width_profile not in ("uniform", "partial", "through"):
+            raise FaultError(f"crack width profile = {self.width_profile!r}: allowed uniform, partial, through")
+        if not 0.0 < self.width_fraction <= 1.0:
+            raise FaultError(f"crack width = {self.width_fraction * 100:g} % of the face: allowed (0, 100] %")
+        if not 0.0 <= self.end_level <= 1.0:
+            raise FaultError(f"crack end level = {self.end_level * 100:g} %: allowed 0 to 100 %")
+
+    def levels(self, y, face_width: float) -> np.ndarray:
+        """Crack level ``p(y)`` at face-width positions ``y`` [m] of a face ``face_width`` wide [-]."""
+        y = np.asarray(y, dtype=float)
+        if self.width_profile == "uniform":
+            return np.full_like(y, self.level)
+        if self.width_profile == "partial":
+            w = self.width_fraction * face_width
+            return np.where(y <= w, self.level * np.sqrt(np.clip(1 - y / w, 0, 1)), 0.0)
+        return np.sqrt(self.level**2 + (self.end_level**2 - self.level**2) * y / face_width)
+
+    def tip_half_thickness(self, profile: ToothProfile, y, face_width: float) -> np.ndarray:
+        """``h_q = (1 - p(y)) h_c`` at each slice [m] (negative once past the centreline)."""
+        return (1.0 - self.levels(y, face_width)) * profile.half_thickness[0]
+
+    def band(self, profile: ToothProfile, y, face_width: float) -> np.ndarray:
+        """Sections inside the crack band, shape (slices, n) of bool.
+
+        The band is the contiguous run of sections from the root upward whose healthy half
+        thickness exceeds ``h_q``. (Just above the base circle the involute half thickness bulges
+        slightly above the root value; the band includes that bulge, and is empty for ``p = 0``.)
+        """
+        h_q = self.tip_half_thickness(profile, y, face_width)
+        return np.logical_and.accumulate(profile.half_thickness[None, :] > h_q[:, None], axis=1)
+
+    def loaded_half_thickness(self, profile: ToothProfile, y, face_width: float) -> np.ndarray:
+        """Loaded-side half thickness: ``h_q`` inside the crack band, ``h_x`` elsewhere [m], shape (slices, n)."""
+        h_q = self.tip_half_thickness(profile, y, face_width)
+        h = profile.half_thickness[None, :]
+        return np.where(self.band(profile, y, face_width), np.minimum(h, h_q[:, None]), h)
+
+    def band_top(self, profile: ToothProfile, y, face_width: float) -> np.ndarray:
+        """Height ``x_q`` above the root where the crack band ends [m], per slice.
+
+        Interpolated to where the profile half thickness falls to ``h_q``; the tip height when the
+        band reaches it; 0 with no crack.
+        """
+        h_q = self.tip_half_thickness(profile, y, face_width)
+        band = self.band(profile, y, face_width)
+        h, x = profile.half_thickness, profile.x
+        count = band.sum(axis=1)
+        top = np.zeros(h_q.shape)
+        for i, (n, hq) in enumerate(zip(count, h_q)):
+            if n == 0:
+                continue
+            if n == x.size:
+                top[i] = x[-1]
+            else:
+                top[i] = np.interp(hq, [h[n], h[n - 1]], [x[n], x[n - 1]])
+        return top
