@@ -131,7 +131,71 @@ def bench_faulty_tvms() -> dict:
     }
 
 
-BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms}
+def bench_dynamics() -> dict:
+    """1 s of the 48-DOF paper train (geometric inertias, 20 kHz output), one thread, compiled and cached."""
+    from scipy.integrate import solve_ivp
+
+    import geardyn
+    from geardyn.dynamics.integrators import _args, compile_model, first_order_eigenvalues, integrate, \
+        reference_rhs, rhs_floor
+    from geardyn.dynamics.reduced import integrate_reduced
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", geardyn.GeardynWarning)
+        train = geardyn.Train.from_case("paper")
+        model = train.dynamic_model()
+    integrate(model, 0.01, 20000.0)                              # compile (or load the cache)
+    integrate(model, 0.01, 20000.0, method="dopri54")
+    integrate_reduced(model, 0.01, 20000.0, 20e3)
+    rk4 = {}
+
+    def run_rk4():
+        rk4.update(integrate(model, 1.0, 20000.0))
+
+    t_rk4 = best_of(run_rk4, repeats=3)
+    steps = rk4["steps"]
+
+    cm = compile_model(model)
+    y0 = np.concatenate([model.static_solution(), np.zeros(model.n_dof)])
+    buffers = (np.empty(y0.size), np.empty(len(model.meshes)), np.empty(len(model.meshes)), np.empty(model.n_dof))
+    rhs_floor(10, y0, *buffers, *_args(cm))
+    n_calls = 400000
+    t_rhs = best_of(lambda: rhs_floor(n_calls, y0, *buffers, *_args(cm)), repeats=3) / n_calls
+    floor = 4 * steps * t_rhs
+    dop = {}
+    t_dop = best_of(lambda: dop.update(integrate(model, 1.0, 20000.0, method="dopri54", rtol=1e-6)), repeats=2)
+    red = {}
+    t_red = best_of(lambda: red.update(integrate_reduced(model, 1.0, 20000.0, 20e3)), repeats=3)
+    # baseline: solve_ivp RK45 with the NumPy right-hand side, same tolerances as dopri54, over a
+    # shorter span scaled to 1 s (its cost per simulated second is constant after the start)
+    span = 0.02
+    rhs = reference_rhs(model)
+    lam = np.abs(first_order_eigenvalues(model)).max()
+    scale = np.abs(model.static_solution()).max()
+    atol = np.concatenate([np.full(model.n_dof, 1e-6 * scale), np.full(model.n_dof, 1e-6 * scale * lam)])
+    t_eval = np.arange(1, int(span * 20000) + 1) / 20000
+    t_ivp = best_of(lambda: solve_ivp(rhs, (0, span), y0, method="RK45", t_eval=t_eval, rtol=1e-6, atol=atol),
+                    repeats=1) / span
+    return {
+        "name": "dynamics",
+        "title": "1.0 s of the 48-DOF paper train, healthy, output at 20 kHz (one thread, after compilation)",
+        "rows": [
+            ("RK4, full model at its stability/accuracy step", f"{t_rk4:.2f} s",
+             f"{steps} steps of {rk4['dt'] * 1e6:.2f} us; target <= 1.0 s"),
+            ("floor: steps x 4 x cheapest right-hand side", f"{floor:.2f} s",
+             f"one RHS {t_rhs * 1e9:.0f} ns; RK4 / floor = {t_rk4 / floor:.2f} (target within 3x)"),
+            ("reduced model (modes below 20 kHz, static correction)", f"{t_red:.2f} s",
+             f"{red['modes_kept']} of {model.n_dof} modes, step {red['dt'] * 1e6:.1f} us; target <= 0.3 s"),
+            ("adaptive Dormand-Prince 5(4), rtol 1e-6", f"{t_dop:.2f} s", f"{dop['steps']} steps; target <= 3 s"),
+            ("baseline: solve_ivp RK45, NumPy RHS, rtol 1e-6", f"{t_ivp:.1f} s",
+             f"measured over {span} s, scaled to 1 s"),
+            ("speed-up: RK45 baseline / Dormand-Prince (same tolerance)", f"{t_ivp / t_dop:.0f}x", "target >= 50x"),
+            ("speed-up: RK45 baseline / RK4", f"{t_ivp / t_rk4:.0f}x", ""),
+        ],
+    }
+
+
+BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics}
 
 
 def machine_line() -> str:

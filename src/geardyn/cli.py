@@ -16,6 +16,7 @@ import numpy as np
 
 from geardyn.errors import GeardynError
 from geardyn.faults import COUPLING_CASES
+from geardyn.io.results import write_atomic as _write_atomic
 
 EXIT_USAGE = 2
 
@@ -57,18 +58,6 @@ def _json_default(obj):
 
 def _print_json(obj):
     print(json.dumps(obj, indent=2, default=_json_default))
-
-
-def _write_atomic(path: Path, write):
-    """Write a file through a temporary sibling and rename it, so a killed run leaves no half file."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        write(tmp)
-        tmp.replace(path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _select_stages(train, number):
@@ -257,6 +246,134 @@ def _plot_stiffness(results, path: Path, args):
     plt.close(fig)
 
 
+def _cmd_simulate(args) -> int:
+    from geardyn.faults import RootCrack, ToothFault
+    from geardyn.io.case import halves_of
+    from geardyn.train import Train
+
+    train = Train.from_case(args.case)
+    try:
+        fault_stage = train.stage(args.stage)
+    except IndexError as err:
+        raise GeardynError(str(err)) from None
+    faults = {}
+    if args.crack is not None or args.pitting is not None:
+        if args.crack is not None and not 0 <= args.crack <= 100:
+            raise GeardynError(f"--crack {args.crack:g}: the crack level is a percentage of q_max, 0 to 100")
+        if args.half is not None and fault_stage.geometry.kind != "herringbone":
+            raise GeardynError(f"--half {args.half}: stage {args.stage} is {fault_stage.geometry.kind}")
+        faults[args.stage] = [ToothFault(args.faulty_gear, args.tooth, halves_of(args.half),
+                                         RootCrack(args.crack / 100) if args.crack is not None else None,
+                                         args.pitting or ())]
+    for v, name in ((args.duration, "--duration"), (args.sample_rate, "--sample-rate")):
+        if not v > 0:
+            raise GeardynError(f"{name} {v:g}: must be > 0")
+    if args.transient < 0:
+        raise GeardynError(f"--transient {args.transient:g}: must be >= 0")
+    overrides = {"friction": "xu"} if args.friction else {}
+    options = train.dynamics_options(**overrides)
+    max_fm = max(st.mesh_frequency for st in train.stages)
+    if args.sample_rate < 2.5 * max_fm:
+        raise GeardynError(f"--sample-rate {args.sample_rate:g} Hz is too low for the {max_fm:g} Hz mesh frequency "
+                           f"(at least {2.5 * max_fm:g} Hz)")
+    model = train.dynamic_model(faults, options)
+    if args.modes_below is not None and args.modes_below <= 0:
+        raise GeardynError(f"--modes-below {args.modes_below:g}: the cut-off must be > 0 Hz")
+    result = train.simulate(args.duration, args.transient, args.sample_rate, model=model, method=args.integrator,
+                            rtol=args.rtol, modes_below=args.modes_below,
+                            **({} if args.modes_below is not None else
+                               {"progress": not args.json and sys.stderr.isatty() or args.progress}))
+    summary = result.summary()
+    summary["faults"] = {f"stage{k}": [f.describe() for f in v] for k, v in faults.items()}
+    if args.out:
+        result.to_netcdf(Path(args.out))
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig = result.plot()
+        _write_atomic(Path(args.plot), lambda p: fig.savefig(p, format="png", dpi=110))
+        plt.close(fig)
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{train.case.title}: {model.n_dof} DOF, {summary['duration_s']:g} s recorded after "
+          f"{args.transient:g} s, {summary['method']}, wall time {summary['wall_time_s']:.2f} s")
+    for st in summary["stages"]:
+        peaks = ", ".join(f"{p['frequency_Hz']:g} Hz" for p in st["largest_peaks"])
+        print(f"  {st['stage']}: mesh {st['mesh_frequency_Hz']:g} Hz; DTE mean {st['dte_mean_um']:.3f} um, "
+              f"peak-to-peak {st['dte_peak_to_peak_um']:.3f} um; max y (pinion, gear) "
+              f"{st['max_y_displacement_um']['pinion']:.4f}, {st['max_y_displacement_um']['gear']:.4f} um; "
+              f"largest peaks {peaks}")
+    return 0
+
+
+def _cmd_modes(args) -> int:
+    from geardyn.dynamics.modes import modal_analysis
+    from geardyn.train import Train
+
+    train = Train.from_case(args.case)
+    model = train.dynamic_model()
+    modes = modal_analysis(model)
+    rows = []
+    for i, f in enumerate(modes.frequency):
+        rows.append({"mode": i + 1, "frequency_Hz": float(f), "rigid": bool(modes.rigid[i]),
+                     "dominant_dofs": [{"dof": d, "kinetic_energy_fraction": x} for d, x in modes.dominant(i)]})
+    harmonics = []
+    for st in train.stages:
+        for h in range(1, 6):
+            fh = h * st.mesh_frequency
+            j = modes.nearest(fh)
+            harmonics.append({"stage": st.name, "harmonic": h, "frequency_Hz": fh,
+                              "nearest_mode": j + 1, "nearest_mode_Hz": float(modes.frequency[j])})
+    if args.plot:
+        _plot_campbell(train, modes, Path(args.plot))
+    if args.json:
+        _print_json({"modes": rows, "mesh_harmonics": harmonics})
+        return 0
+    print(f"{train.case.title}: {model.n_dof} DOF, mean-stiffness modes")
+    for r in rows[:args.count]:
+        dom = ", ".join(f"{d['dof']} {d['kinetic_energy_fraction']:.0%}" for d in r["dominant_dofs"])
+        print(f"  {r['mode']:3d} {r['frequency_Hz']:10.1f} Hz  {'(rigid rotation)' if r['rigid'] else dom}")
+    print("Mesh harmonics and the nearest mode:")
+    for h in harmonics:
+        print(f"  {h['stage']} {h['harmonic']} x f_m = {h['frequency_Hz']:8.1f} Hz -> mode {h['nearest_mode']} "
+              f"({h['nearest_mode_Hz']:.1f} Hz)")
+    return 0
+
+
+def _plot_campbell(train, modes, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rpm0 = train.case.operating.input_speed_rpm
+    rpm = np.linspace(0, 1.5 * rpm0, 50)
+    fig, ax = plt.subplots(figsize=(7, 5))
+    f_max = 0
+    for st in train.stages:
+        for h in range(1, 6):
+            line = h * st.mesh_frequency * rpm / rpm0
+            f_max = max(f_max, line[-1])
+            ax.plot(rpm, line, lw=0.8, label=f"{st.name} {h} x f_m" if h == 1 else None,
+                    color=f"C{st.index - 1}")
+    for f in modes.frequency[~modes.rigid]:
+        if f < f_max:
+            ax.axhline(f, color="0.6", lw=0.5)
+    ax.axvline(rpm0, color="k", ls=":", lw=0.8, label="operating speed")
+    ax.set_xlabel("input speed [rpm]")
+    ax.set_ylabel("frequency [Hz]")
+    ax.set_ylim(0, f_max)
+    ax.set_title("Campbell diagram: mesh harmonics (lines) and natural frequencies (grey)")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    _write_atomic(path, lambda p: fig.savefig(p, format="png", dpi=110))
+    plt.close(fig)
+
+
 def _add_fault_placement(p):
     p.add_argument("--faulty-gear", choices=["pinion", "gear"], default="pinion", help="gear with the fault (pinion)")
     p.add_argument("--half", choices=["left", "right", "both"], help="herringbone half with the fault (left)")
@@ -302,6 +419,34 @@ def build_parser() -> argparse.ArgumentParser:
     pt.add_argument("--json", action="store_true", help="print JSON")
     pt.add_argument("--csv", metavar="FILE", help="write the table as CSV")
     pt.set_defaults(func=_cmd_faults_table)
+
+    ps = sub.add_parser("simulate", help="time response of the train's lumped-parameter model")
+    ps.add_argument("case", help="case file (TOML) or built-in case name")
+    ps.add_argument("--duration", type=float, default=1.0, help="recorded time [s] (1.0)")
+    ps.add_argument("--transient", type=float, default=0.3, help="discarded start [s] (0.3)")
+    ps.add_argument("--sample-rate", type=float, default=20000.0, help="output rate [Hz] (20000)")
+    ps.add_argument("--stage", type=_positive_int, default=1, help="stage with the fault (1)")
+    _add_fault_placement(ps)
+    ps.add_argument("--crack", type=float, metavar="PCT", help="root crack level, %% of q_max")
+    ps.add_argument("--pitting", choices=["slight", "transitional", "moderate", "severe"], help="pitting level")
+    ps.add_argument("--friction", action="store_true", help="EHL friction after Xu et al. 2007")
+    ps.add_argument("--integrator", default="rk4",
+                    choices=["rk4", "dopri54", "scipy-rk45", "scipy-dop853", "scipy-lsoda"], help="(rk4)")
+    ps.add_argument("--rtol", type=float, default=1e-6, help="tolerance of the adaptive integrators (1e-6)")
+    ps.add_argument("--modes-below", type=float, metavar="HZ",
+                    help="reduced model: keep the modes below HZ (e.g. 20000), static correction for the rest")
+    ps.add_argument("--out", metavar="FILE.nc", help="write the response as NetCDF")
+    ps.add_argument("--json", action="store_true", help="print a JSON summary")
+    ps.add_argument("--plot", metavar="FILE.png", help="plot the DTE and its spectrum")
+    ps.add_argument("--progress", action="store_true", help="always show the progress bar")
+    ps.set_defaults(func=_cmd_simulate)
+
+    pm = sub.add_parser("modes", help="natural frequencies of the mean-stiffness system")
+    pm.add_argument("case", help="case file (TOML) or built-in case name")
+    pm.add_argument("--count", type=_positive_int, default=20, help="modes to print (20)")
+    pm.add_argument("--json", action="store_true", help="print JSON")
+    pm.add_argument("--plot", metavar="FILE.png", help="Campbell-style plot against input speed")
+    pm.set_defaults(func=_cmd_modes)
     return parser
 
 

@@ -24,7 +24,15 @@ class FaultError(GeardynError, ValueError):
 
 
 class SolverError(GeardynError, RuntimeError):
-    """A time integration diverged or produced non-finite values."""
+    """A time integration diverged or produced non-finite values.
+
+    ``time`` [s] and ``dof`` (index) say where, when known.
+    """
+
+    def __init__(self, message: str, time: float | None = None, dof: int | None = None):
+        super().__init__(message)
+        self.time = time
+        self.dof = dof
 
 
 class GeardynWarning(UserWarning):

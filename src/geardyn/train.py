@@ -20,12 +20,17 @@ from typing import Sequence
 import numpy as np
 
 from geardyn.geometry import StageGeometry
-from geardyn.io.case import Case, gear_material, load_case, stage_faults, stage_geometry
+from geardyn.io.case import Case, dynamics_options, gear_body, gear_material, load_case, stage_faults, stage_geometry
 from geardyn.materials import Material
 from geardyn.faults import ToothFault
 from geardyn.stiffness.mesh import MeshStiffness, PairModel, StiffnessOptions, ToothModel, stage_mesh_stiffness
 
 __all__ = ["Train", "Stage"]
+
+#: Positions per mesh period of the TVMS tables that drive the dynamics.
+DYNAMICS_POSITIONS = 128
+#: Slices per half for the dynamics tables.
+DYNAMICS_SLICES = 32
 
 
 class Stage:
@@ -126,6 +131,51 @@ class Stage:
         )
 
 
+    def dynamics_input(self, faults=None, positions: int = DYNAMICS_POSITIONS, slices: int = DYNAMICS_SLICES,
+                       options=None):
+        """:class:`~geardyn.dynamics.build.StageInput` of this stage (TVMS tables, bodies, friction).
+
+        The TVMS is tabulated over one mesh period when healthy and over one revolution of the
+        faulty gear otherwise (MODEL.md §10.7), so a single faulty tooth shows once per revolution.
+        """
+        from geardyn.dynamics.build import DynamicsOptions, StageInput, friction_table
+        from geardyn.stiffness.mesh import half_mesh_stiffness, mesh_angles
+
+        faults = self.faults if faults is None else list(faults)
+        options = options or DynamicsOptions()
+        periods = max([self.revolution_periods[f.member] for f in faults], default=1)
+        angles = mesh_angles(self.geometry.pinion.teeth, positions, periods)
+        k = self.mesh_stiffness(slices=slices, pinion_angle=angles, faults=faults)
+        tables = (k.k_left,) if self.geometry.halves == 1 else (k.k_left, k.k_right)
+        friction = None
+        if options.friction != "off":
+            from geardyn.faults import faults_for_stage
+
+            model = self.pair_model()
+            opts = StiffnessOptions(slices=slices)
+            damages = faults_for_stage(faults, self.geometry, slices,
+                                       {"pinion": model.pinion.profile, "gear": model.gear.profile})
+            mp, mg = self.pinion_material, self.gear_material
+            e_star = 1 / ((1 - mp.poisson_ratio**2) / mp.youngs_modulus + (1 - mg.poisson_ratio**2) / mg.youngs_modulus)
+            sign = 1 if self.index % 2 == 1 else -1
+            friction = []
+            for half in range(self.geometry.halves):
+                res = half_mesh_stiffness(model, angles, opts, [d for d in damages if d.half == half],
+                                          phase=self.geometry.stagger if half == 1 else 0.0, return_slices=True)
+                sigma = 0 if self.geometry.kind == "spur" else (-1 if half == 0 else 1)
+                friction.append(friction_table(self.geometry, res, self.pinion_speed,
+                                               self.normal_load / self.geometry.halves, sign, sigma or -1,
+                                               options, e_star))
+            friction = tuple(friction)
+        return StageInput(
+            name=self.name, geometry=self.geometry, pinion_material=self.pinion_material,
+            gear_material=self.gear_material, pinion_speed=self.pinion_speed, pinion_torque=self.pinion_torque,
+            tvms=tables, table_period=2 * np.pi * periods / self.geometry.pinion.teeth,
+            pinion=gear_body(self.case, self.index - 1, "pinion"), gear=gear_body(self.case, self.index - 1, "gear"),
+            friction_tables=friction,
+        )
+
+
 class Train:
     """A multi-stage gear train built from a :class:`~geardyn.io.case.Case`.
 
@@ -156,3 +206,72 @@ class Train:
 
     def __repr__(self):
         return f"<Train '{self.case.title}': {len(self.stages)} stage(s)>"
+
+    def dynamics_options(self, **overrides):
+        """The case's :class:`~geardyn.dynamics.build.DynamicsOptions`, with keyword overrides."""
+        return dynamics_options(self.case, **overrides)
+
+    def dynamic_model(self, faults: dict | None = None, options=None, positions: int = DYNAMICS_POSITIONS,
+                      slices: int = DYNAMICS_SLICES):
+        """Assemble the lumped-parameter model (48 DOF for the seed's two herringbone stages).
+
+        Parameters
+        ----------
+        faults : dict, optional
+            ``{stage number: [ToothFault, ...]}``; stages not named use the case's faults.
+        options : DynamicsOptions, optional
+            Default the case's ``[dynamics]``.
+        positions, slices : int
+            Resolution of the TVMS tables.
+        """
+        from geardyn.dynamics.build import build_model
+
+        options = options or self.dynamics_options()
+        faults = faults or {}
+        inputs = [st.dynamics_input(faults.get(st.index), positions, slices, options) for st in self.stages]
+        return build_model(inputs, options)
+
+    def simulate(self, duration: float = 1.0, transient: float = 0.3, sample_rate: float = 20000.0,
+                 faults: dict | None = None, options=None, method: str = "rk4", rtol: float = 1e-6,
+                 progress: bool = False, model=None, modes_below: float | None = None, **kwargs):
+        """Integrate the train's response and return a :class:`~geardyn.results.SimulationResult`.
+
+        Parameters
+        ----------
+        duration : float
+            Recorded time [s] (>= 1 s resolves the 4.17 Hz output-shaft lines).
+        transient : float
+            Discarded start-up time [s].
+        sample_rate : float
+            Output rate [Hz].
+        faults : dict, optional
+            ``{stage number: [ToothFault, ...]}``.
+        options : DynamicsOptions, optional
+        method : {"rk4", "dopri54", "scipy-rk45", "scipy-dop853", "scipy-lsoda"}
+        rtol : float
+            For the adaptive methods.
+        progress : bool
+            Progress bar on stderr.
+        model : DynamicModel, optional
+            A model already assembled with :meth:`dynamic_model`.
+        modes_below : float, optional
+            Integrate the modally reduced model with this cut-off [Hz] instead (fixed-step RK4,
+            :mod:`geardyn.dynamics.reduced`).
+        """
+        from geardyn.dynamics.integrators import integrate
+        from geardyn.results import SimulationResult
+
+        model = model or self.dynamic_model(faults, options)
+        if modes_below is not None:
+            from geardyn.dynamics.reduced import integrate_reduced
+
+            out = integrate_reduced(model, duration, sample_rate, modes_below, transient=transient, **kwargs)
+        else:
+            out = integrate(model, duration, sample_rate, transient=transient, method=method, rtol=rtol,
+                            contact_loss=model.info["options"].contact_loss, progress=progress, **kwargs)
+        return SimulationResult(model=model, time=out["time"], q=out["q"], delta=out["delta"], force=out["force"],
+                                sample_rate=sample_rate, info={
+                                    "method": out["method"], "dt_s": out["dt"], "steps": out["steps"],
+                                    "wall_time_s": out["wall_time_s"], "case": self.case.title,
+                                    "case_json": self.case.model_dump_json(),
+                                    "transient_s": transient})

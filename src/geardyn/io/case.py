@@ -34,6 +34,8 @@ __all__ = [
     "stage_faults",
     "gear_material",
     "halves_of",
+    "dynamics_options",
+    "gear_body",
 ]
 
 
@@ -156,12 +158,42 @@ class StageSpec(_Spec):
         return self
 
 
+class DynamicsSpec(_Spec):
+    """``[dynamics]``: choices of the dynamic model (defaults ASSUMED where the seed is silent)."""
+
+    mesh_damping_ratio: Annotated[float, Field(ge=0, le=1)] = 0.07
+    coupling_damping_ratio: Annotated[float, Field(ge=0, le=1)] = 0.02
+    shaft_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = 2e5
+    shaft_damping_ratio: Annotated[float, Field(ge=0, le=1)] = 0.02
+    load_damping_Nms_per_rad: Annotated[float, Field(gt=0, le=1e6)] = 10.0
+    transmission_error_um: Annotated[list[Annotated[float, Field(ge=0, le=1000)]], Field(max_length=20)] = [5.0]
+    transmission_error_phase_deg: Annotated[list[float], Field(max_length=20)] | None = None
+    mean_transmission_error_um: Annotated[float, Field(ge=-1000, le=1000)] = 0.0
+    backlash_um: Annotated[float, Field(ge=0, le=1000)] = 0.0
+    contact_loss: bool = False
+    contact_point: Literal["pitch", "mid_path", "base"] = "pitch"
+    tvms: Literal["table", "fourier"] = "table"
+    fourier_order: Annotated[int, Field(ge=1, le=100000)] | None = None
+    friction: Literal["off", "xu", "constant"] = "off"
+    friction_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.05
+    viscosity_cP: Annotated[float, Field(gt=0, le=10000)] = 30.0
+    roughness_um: Annotated[float, Field(ge=0, le=10)] = 0.5
+
+    @model_validator(mode="after")
+    def _phases(self):
+        if self.transmission_error_phase_deg is not None and \
+                len(self.transmission_error_phase_deg) != len(self.transmission_error_um):
+            raise ValueError("transmission_error_phase_deg needs one phase per transmission_error_um entry")
+        return self
+
+
 class Case(_Spec):
     """A whole case file."""
 
     title: str = ""
     material: MaterialSpec = MaterialSpec()
     operating: OperatingSpec
+    dynamics: DynamicsSpec = DynamicsSpec()
     stage: Annotated[list[StageSpec], Field(min_length=1, max_length=20)]
     source: str = Field(default="", exclude=True)
 
@@ -314,3 +346,35 @@ def stage_faults(case: Case, stage_index: int) -> list[ToothFault]:
                 Pit(p.y_mm * 1e-3, p.height_mm * 1e-3, p.radius_mm * 1e-3, p.depth_mm * 1e-3) for p in f.pits)
     return [ToothFault(member, tooth, halves, g.get("crack"), g.get("pitting", ()))
             for (member, tooth, halves), g in groups.items()]
+
+
+def dynamics_options(case: Case, **overrides):
+    """SI :class:`~geardyn.dynamics.build.DynamicsOptions` of the case's ``[dynamics]`` table."""
+    from geardyn.dynamics.build import DynamicsOptions
+
+    d = case.dynamics
+    phases = d.transmission_error_phase_deg or [0.0] * len(d.transmission_error_um)
+    opts = dict(
+        mesh_damping_ratio=d.mesh_damping_ratio, coupling_damping_ratio=d.coupling_damping_ratio,
+        shaft_stiffness=d.shaft_stiffness_Nm_per_rad, shaft_damping_ratio=d.shaft_damping_ratio,
+        load_damping=d.load_damping_Nms_per_rad, te_mean=d.mean_transmission_error_um * 1e-6,
+        te_amplitudes=tuple(a * 1e-6 for a in d.transmission_error_um),
+        te_phases=tuple(np.deg2rad(phases)), backlash=d.backlash_um * 1e-6, contact_loss=d.contact_loss,
+        contact_point=d.contact_point, tvms=d.tvms, fourier_order=d.fourier_order, friction=d.friction,
+        friction_coefficient=d.friction_coefficient, viscosity_cP=d.viscosity_cP, roughness_um=d.roughness_um,
+    )
+    opts.update(overrides)
+    return DynamicsOptions(**opts)
+
+
+def gear_body(case: Case, stage_index: int, member: Literal["pinion", "gear"]):
+    """SI :class:`~geardyn.dynamics.build.GearBody` (inertia overrides, supports) of a gear."""
+    from geardyn.dynamics.build import GearBody
+
+    g = getattr(case.stage[stage_index], member)
+    return GearBody(
+        mass=g.mass_kg, polar_inertia=g.polar_inertia_kg_m2, diametral_inertia=g.diametral_inertia_kg_m2,
+        support_stiffness=g.support_stiffness_N_per_m, support_damping=g.support_damping_Ns_per_m,
+        tilt_stiffness=g.tilt_support_stiffness_Nm_per_rad, tilt_damping=g.tilt_support_damping_Nms_per_rad,
+        groove_radius=None if g.relief_groove_radius_mm is None else g.relief_groove_radius_mm * 1e-3,
+    )

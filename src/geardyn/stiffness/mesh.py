@@ -202,6 +202,8 @@ class HalfMeshStiffness:
     pair_stiffness: np.ndarray
     mesh_index: np.ndarray
     pairs_in_contact: np.ndarray
+    slice_stiffness: np.ndarray | None = None
+    slice_position: np.ndarray | None = None
 
 
 def half_mesh_stiffness(
@@ -212,6 +214,7 @@ def half_mesh_stiffness(
     normal_load: float | None = None,
     phase: float = 0.0,
     chunk: int = 2048,
+    return_slices: bool = False,
 ) -> HalfMeshStiffness:
     """Transverse TVMS of one helical half (MODEL.md §5.1-§5.3), vectorised over angles and slices.
 
@@ -232,6 +235,9 @@ def half_mesh_stiffness(
         Shift of the contact coordinate [m] (stagger of a herringbone half).
     chunk : int
         Angles evaluated at once (bounds the memory of long revolutions).
+    return_slices : bool
+        Also return each slice's transverse stiffness ``slice_stiffness`` [N/m] and contact position
+        ``slice_position`` [m], shape (P, K, N) (for the friction of each slice).
 
     Returns
     -------
@@ -247,7 +253,7 @@ def half_mesh_stiffness(
             raise ValueError(f"damaged sections have shape {d.loaded_half_thickness.shape}; this computation "
                              f"needs ({options.slices}, {flank.profile.X.size}) (slices, sections)")
         prepared.append((d, section_integrals(flank.profile, d.loaded_half_thickness)))
-    parts = [_half_mesh_chunk(model, angle[i:i + chunk], options, prepared, normal_load, phase)
+    parts = [_half_mesh_chunk(model, angle[i:i + chunk], options, prepared, normal_load, phase, return_slices)
              for i in range(0, angle.size, chunk)]
     pair_k = np.concatenate([p[0] for p in parts])
     return HalfMeshStiffness(
@@ -255,10 +261,12 @@ def half_mesh_stiffness(
         pair_stiffness=pair_k,
         mesh_index=np.concatenate([p[1] for p in parts]),
         pairs_in_contact=np.concatenate([p[2] for p in parts]),
+        slice_stiffness=np.concatenate([p[3] for p in parts]) if return_slices else None,
+        slice_position=np.concatenate([p[4] for p in parts]) if return_slices else None,
     )
 
 
-def _half_mesh_chunk(model: PairModel, angle, options, prepared, normal_load, phase):
+def _half_mesh_chunk(model: PairModel, angle, options, prepared, normal_load, phase, return_slices=False):
     pair = model.pair
     pbt, g_alpha = pair.base_pitch, pair.path_of_contact
     y = slice_centres(pair.face_width, options.slices)
@@ -301,10 +309,14 @@ def _half_mesh_chunk(model: PairModel, angle, options, prepared, normal_load, ph
     compliance = c_flank["pinion"] + c_flank["gear"] + options.extra_foundation_compliance
     width = np.where(in_contact, dy * fraction, 0.0)
     if options.hertz == "linear":
-        pair_k = np.sum(width / (compliance + model.hertz_compliance()), axis=2)
+        slice_k = width / (compliance + model.hertz_compliance())
     else:
-        pair_k = _pair_stiffness_nonlinear_hertz(compliance, width, model, normal_load)
-    return pair_k, mesh_index, np.count_nonzero(width.sum(axis=2) > 0, axis=1)
+        slice_k = _slice_stiffness_nonlinear_hertz(compliance, width, model, normal_load)
+    pair_k = slice_k.sum(axis=2)
+    pairs = np.count_nonzero(width.sum(axis=2) > 0, axis=1)
+    if return_slices:
+        return pair_k, mesh_index, pairs, slice_k, s
+    return pair_k, mesh_index, pairs
 
 
 def _lost_contact_fraction(model: PairModel, member: str, s, y_slice, dy, footprints):
@@ -333,7 +345,7 @@ def _lost_contact_fraction(model: PairModel, member: str, s, y_slice, dy, footpr
     return np.clip(lost, 0.0, 1.0)
 
 
-def _pair_stiffness_nonlinear_hertz(compliance, width, model: PairModel, normal_load):
+def _slice_stiffness_nonlinear_hertz(compliance, width, model: PairModel, normal_load):
     """Pair-level Wang-Howard Hertz with load sharing by one fixed-point step (MODEL.md §4.2).
 
     ``L`` is the pair's contact-line length ``sum(dy) / cos(beta_b)``; its Hertz stiffness is
@@ -348,10 +360,11 @@ def _pair_stiffness_nonlinear_hertz(compliance, width, model: PairModel, normal_
     for _ in range(2):                     # start from length share, then one load-share update
         k_h = hertz_stiffness_nonlinear(length, np.maximum(load, 1e-12), E)
         c_h = np.divide(width_pair, k_h, out=np.zeros_like(k_h), where=k_h > 0)    # per unit width
-        pair_k = np.sum(width / (compliance + c_h[:, :, None]), axis=2)
+        slice_k = width / (compliance + c_h[:, :, None])
+        pair_k = slice_k.sum(axis=2)
         k_sum = pair_k.sum(axis=1, keepdims=True)
         load = normal_load * np.divide(pair_k, k_sum, out=np.zeros_like(pair_k), where=k_sum > 0)
-    return pair_k
+    return slice_k
 
 
 def mesh_angles(pinion_teeth: int, positions: int, periods: float = 1.0) -> np.ndarray:

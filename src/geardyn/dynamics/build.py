@@ -1,0 +1,333 @@
+"""Build a :class:`~geardyn.dynamics.assembly.DynamicModel` of a multi-stage train.
+
+Inputs are physics objects (geometry, materials, TVMS tables), never case files: the object layer
+(:class:`geardyn.Train`) translates a case into :class:`StageInput` and calls :func:`build_model`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from geardyn.dynamics.assembly import (
+    Body,
+    DynamicModel,
+    Mesh,
+    Spring,
+    groove_coupling_stiffness,
+    half_inertia,
+    mesh_gradient,
+)
+from geardyn.dynamics.friction import mesh_kinematics, xu_friction_coefficient
+from geardyn.geometry import StageGeometry, slice_centres
+from geardyn.materials import Material
+
+__all__ = ["DynamicsOptions", "GearBody", "StageInput", "build_model", "fourier_tvms", "friction_table"]
+
+
+@dataclass(frozen=True)
+class DynamicsOptions:
+    """Modelling choices of the dynamic model; defaults marked ASSUMED where the seed is silent.
+
+    Parameters
+    ----------
+    mesh_damping_ratio : float
+        ``zeta`` of ``c_m = 2 zeta sqrt(k_mean m_e)`` (0.07, ASSUMED; literature 0.03-0.17).
+    coupling_damping_ratio : float
+        Damping ratio of the left-right couplings (0.02, ASSUMED).
+    shaft_stiffness : float
+        Torsional stiffness of each intermediate shaft [N m/rad] (2e5, ASSUMED: a 40 mm, 100 mm
+        steel shaft).
+    shaft_damping_ratio : float
+        (0.02, ASSUMED).
+    load_damping : float
+        Viscous load on the output rotation [N m s/rad] that damps the free rigid rotation
+        (10, ASSUMED).
+    te_mean : float
+        Mean transmission error ``e_m`` [m] (0).
+    te_amplitudes, te_phases : tuple of float
+        ``e_l`` [m] and ``phi_l`` [rad] of the transmission error at the mesh harmonics
+        (``(5e-6,)``, ``(0,)``, ASSUMED).
+    backlash : float
+        Half clearance ``b_c`` [m] (0: linear mesh).
+    contact_loss : bool
+        Mesh force zero when the teeth separate.
+    contact_point : {"pitch", "mid_path", "base"}
+        Where the mesh force acts for the tilt ("swing") terms (MODEL.md §10.3).
+    tvms : {"table", "fourier"}
+        The tabulated TVMS (default) or its Fourier series of order ``fourier_order``.
+    fourier_order : int or None
+        Harmonics of the table period kept; default 10 mesh harmonics (``10 x`` mesh periods in
+        the table), so a faulty tooth's sidebands are kept too.
+    friction : {"off", "xu", "constant"}
+        Sliding friction at each slice (MODEL.md §10.8): off, Xu et al. 2007 EHL coefficient at the
+        static load, or a constant coefficient.
+    friction_coefficient : float
+        For ``friction = "constant"``.
+    viscosity_cP, roughness_um : float
+        Oil viscosity [mPa s] and composite roughness [um] for the Xu formula (30, 0.5: ASSUMED).
+    coupling_scale : float
+        Multiplies the caps on the left-right coupling stiffness (sensitivity studies).
+    """
+
+    mesh_damping_ratio: float = 0.07
+    coupling_damping_ratio: float = 0.02
+    shaft_stiffness: float = 2e5
+    shaft_damping_ratio: float = 0.02
+    load_damping: float = 10.0
+    te_mean: float = 0.0
+    te_amplitudes: tuple[float, ...] = (5e-6,)
+    te_phases: tuple[float, ...] = (0.0,)
+    backlash: float = 0.0
+    contact_loss: bool = False
+    contact_point: str = "pitch"
+    tvms: str = "table"
+    fourier_order: int | None = None
+    friction: str = "off"
+    friction_coefficient: float = 0.05
+    viscosity_cP: float = 30.0
+    roughness_um: float = 0.5
+    coupling_scale: float = 1.0
+
+    def __post_init__(self):
+        if self.tvms not in ("table", "fourier"):
+            raise ValueError(f"tvms = {self.tvms!r}: allowed table, fourier")
+        if self.friction not in ("off", "xu", "constant"):
+            raise ValueError(f"friction = {self.friction!r}: allowed off, xu, constant")
+        if len(self.te_phases) not in (0, len(self.te_amplitudes)):
+            raise ValueError("te_phases must have one entry per te_amplitudes entry")
+
+
+@dataclass(frozen=True)
+class GearBody:
+    """Inertia overrides and supports of one gear (split equally over its halves).
+
+    ``mass``, ``polar_inertia`` and ``diametral_inertia`` are of the whole gear [kg, kg m^2];
+    ``None`` computes them from the geometry. Support values apply to each body (half).
+    """
+
+    mass: float | None = None
+    polar_inertia: float | None = None
+    diametral_inertia: float | None = None
+    support_stiffness: float = 1e9
+    support_damping: float = 1e5
+    tilt_stiffness: float = 1e7
+    tilt_damping: float = 1e2
+    groove_radius: float | None = None
+
+
+@dataclass(frozen=True)
+class StageInput:
+    """One stage for :func:`build_model`.
+
+    Parameters
+    ----------
+    name : str
+    geometry : StageGeometry
+    pinion_material, gear_material : Material
+    pinion_speed : float
+        [rad/s]
+    pinion_torque : float
+        [N m]
+    tvms : tuple of ndarray
+        Normal TVMS of each half [N/m] over ``table_period`` (equal steps of pinion angle).
+    table_period : float
+        [rad] of pinion rotation.
+    pinion, gear : GearBody
+    friction_tables : tuple of ndarray or None
+        Per half, the friction generalised force per newton of mesh force, shape (P, 12).
+    """
+
+    name: str
+    geometry: StageGeometry
+    pinion_material: Material
+    gear_material: Material
+    pinion_speed: float
+    pinion_torque: float
+    tvms: tuple[np.ndarray, ...]
+    table_period: float
+    pinion: GearBody = field(default_factory=GearBody)
+    gear: GearBody = field(default_factory=GearBody)
+    friction_tables: tuple[np.ndarray, ...] | None = None
+
+
+def fourier_tvms(table: np.ndarray, order: int) -> np.ndarray:
+    """The seed's Fourier series of a periodic TVMS table, resampled on the same grid.
+
+    ``k(phi) = k_avg [1 + sum_{l <= L} eps_l cos(l omega phi + phi_l)]`` with ``omega`` the table's
+    fundamental (one mesh period, or one revolution of the faulty gear): the coefficients are the
+    FFT of the table (MODEL.md §10.7: over the faulty gear's rotation, not the mesh period).
+    """
+    spec = np.fft.rfft(table)
+    spec[order + 1:] = 0
+    return np.fft.irfft(spec, n=table.size)
+
+
+def _gear_bodies(stage: StageGeometry, member: str, spec: GearBody, material: Material, sign: int, speed: float,
+                 prefix: str) -> list[Body]:
+    gear = getattr(stage, member)
+    halves = stage.halves
+    b = stage.half_face_width
+    width = b + (stage.relief_groove_width / 2 if halves == 2 else 0.0)
+    m, J, Id = half_inertia(material, gear.pitch_radius, gear.bore_radius, width,
+                            None if spec.mass is None else spec.mass / halves)
+    if spec.polar_inertia is not None:
+        J = spec.polar_inertia / halves
+    if spec.diametral_inertia is not None:
+        Id = spec.diametral_inertia / halves
+    labels = ["L", "R"] if halves == 2 else [""]
+    return [Body(f"{prefix}.{member}" + (f".{lab}" if lab else ""), m, J, Id, spec.support_stiffness,
+                 spec.support_damping, spec.tilt_stiffness, spec.tilt_damping, sign, speed) for lab in labels]
+
+
+def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOptions()) -> DynamicModel:
+    """Assemble the lumped-parameter model of a train (MODEL.md §10).
+
+    Stage ``k + 1``'s pinion shares the shaft of stage ``k``'s gear: the two are joined by a
+    torsional spring (the intermediate shaft). The input torque acts on the first pinion, the load
+    torque (lossless: ``T_in`` times the overall ratio) and the viscous load on the last gear.
+    """
+    bodies: list[Body] = []
+    meshes: list[Mesh] = []
+    springs: list[Spring] = []
+    sign = 1
+    first_pinion, last_gear = [], []
+    previous_gear: list[int] = []
+    for k, st in enumerate(stages, start=1):
+        geo = st.geometry
+        gear_speed = st.pinion_speed * geo.pinion.teeth / geo.gear.teeth
+        p_idx = list(range(len(bodies), len(bodies) + geo.halves))
+        bodies += _gear_bodies(geo, "pinion", st.pinion, st.pinion_material, sign, st.pinion_speed, st.name)
+        g_idx = list(range(len(bodies), len(bodies) + geo.halves))
+        bodies += _gear_bodies(geo, "gear", st.gear, st.gear_material, -sign, gear_speed, st.name)
+        if k == 1:
+            first_pinion = p_idx
+        last_gear = g_idx
+        # left-right coupling of herringbone gears
+        if geo.halves == 2:
+            for idx, member, spec, mat in ((p_idx, "pinion", st.pinion, st.pinion_material),
+                                           (g_idx, "gear", st.gear, st.gear_material)):
+                gear = getattr(geo, member)
+                radius = spec.groove_radius if spec.groove_radius is not None else gear.root_radius
+                k_c = groove_coupling_stiffness(mat, radius, geo.half_face_width + geo.relief_groove_width,
+                                                cap_scale=options.coupling_scale)
+                a, b = bodies[idx[0]], bodies[idx[1]]
+                m_eq = np.array([a.mass, a.mass, a.mass, a.diametral_inertia, a.diametral_inertia,
+                                 a.polar_inertia]) / 2
+                springs.append(Spring(idx[0], idx[1], k_c, 2 * options.coupling_damping_ratio * np.sqrt(k_c * m_eq),
+                                      f"{st.name}.{member}.groove"))
+        # Intermediate shaft to the previous stage's gear: torsion only, attached half to half
+        # (left-left, right-right, each k / halves) so that identical halves stay symmetric. MODEL.md
+        # §10.5 suggests one spring between the gear's right and the pinion's left half (ASSUMED
+        # there); that would make the two halves carry different torques.
+        if previous_gear:
+            pairs = list(zip(previous_gear, p_idx)) if len(previous_gear) == len(p_idx) else \
+                [(a, b) for a in previous_gear for b in p_idx]
+            kz = options.shaft_stiffness / len(pairs)
+            for a, b in pairs:
+                Ja, Jb = bodies[a].polar_inertia, bodies[b].polar_inertia
+                cz = 2 * options.shaft_damping_ratio * np.sqrt(kz * Ja * Jb / (Ja + Jb))
+                springs.append(Spring(a, b, np.array([0, 0, 0, 0, 0, kz]), np.array([0, 0, 0, 0, 0, cz]),
+                                      f"shaft {k - 1}-{k}: {bodies[a].name} - {bodies[b].name}"))
+        previous_gear = g_idx
+        # meshes, one per half
+        pair = geo.pair
+        mesh_freq = geo.pinion.teeth * st.pinion_speed / (2 * np.pi)
+        for half in range(geo.halves):
+            sigma = 0 if geo.kind == "spur" else (-1 if half == 0 else 1)
+            grad = mesh_gradient(geo, sign, sigma or -1, options.contact_point)
+            table = np.asarray(st.tvms[half], dtype=float)
+            if options.tvms == "fourier":
+                periods = int(round(st.table_period * geo.pinion.teeth / (2 * np.pi)))
+                table = fourier_tvms(table, options.fourier_order or 10 * max(periods, 1))
+            Jp, Jg = bodies[p_idx[half]].polar_inertia, bodies[g_idx[half]].polar_inertia
+            rbp, rbg = pair.pinion.base_radius, pair.gear.base_radius
+            m_e = Jp * Jg / (Jp * rbg**2 + Jg * rbp**2)
+            c_m = 2 * options.mesh_damping_ratio * np.sqrt(np.mean(table) * m_e)
+            fric = None
+            if st.friction_tables is not None:
+                fric = np.asarray(st.friction_tables[half])
+            meshes.append(Mesh(
+                name=f"{st.name}.{'LR'[half] if geo.halves == 2 else 'mesh'}",
+                pinion_body=p_idx[half], gear_body=g_idx[half], gradient=grad, stiffness_table=table,
+                table_period=st.table_period, pinion_speed=st.pinion_speed, damping=c_m,
+                te_mean=options.te_mean, te_amplitudes=np.asarray(options.te_amplitudes, dtype=float),
+                te_phases=np.asarray(options.te_phases or [0.0] * len(options.te_amplitudes), dtype=float),
+                mesh_frequency=mesh_freq, backlash=options.backlash, friction_table=fric, stage=k, half=half,
+            ))
+        sign = -sign
+    n = 6 * len(bodies)
+    torque = np.zeros(n)
+    load_damping = np.zeros(n)
+    t_in = stages[0].pinion_torque
+    ratio = np.prod([s.geometry.gear.teeth / s.geometry.pinion.teeth for s in stages])
+    for i in first_pinion:
+        torque[6 * i + 5] = bodies[i].rotation_sign * t_in / len(first_pinion)
+    for i in last_gear:
+        torque[6 * i + 5] = -bodies[i].rotation_sign * t_in * ratio / len(last_gear)
+        load_damping[6 * i + 5] = options.load_damping / len(last_gear)
+    return DynamicModel(tuple(bodies), tuple(meshes), tuple(springs), torque, load_damping,
+                        info={"options": options, "stages": [s.name for s in stages],
+                              "input_torque_Nm": t_in, "output_torque_Nm": t_in * ratio})
+
+
+def friction_table(stage: StageGeometry, half_result, pinion_speed: float, normal_load: float, pinion_sign: int,
+                   axial_sign: int, options: DynamicsOptions, E_star: float) -> np.ndarray:
+    """Friction generalised force per newton of mesh force over the table, shape (P, 12) (MODEL.md §10.8).
+
+    Each slice ``j`` carries ``F_j = (k_j / K_t) F_m``. Sliding is perpendicular to the line of
+    action in the transverse plane, along the rolling direction ``tau = -s_p (t x e_z)``; the
+    friction on the pinion is ``lambda_j mu_j F_j tau`` with ``lambda_j = sgn(V_2 - V_1)``, on the
+    gear the opposite, applied at the slice's contact point. ``mu_j`` is Xu et al.'s coefficient at
+    the static load (so the table depends on the phase only) or a constant.
+
+    Parameters
+    ----------
+    stage : StageGeometry
+    half_result : HalfMeshStiffness
+        Computed with ``return_slices=True`` over the table's angles.
+    pinion_speed : float  [rad/s]
+    normal_load : float
+        Static normal load of this half [N].
+    pinion_sign, axial_sign : int
+    options : DynamicsOptions
+    E_star : float
+        Contact modulus ``1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2`` [Pa].
+    """
+    pair = stage.pair
+    k = half_result.slice_stiffness
+    s = half_result.slice_position
+    K_t = k.sum(axis=(1, 2))
+    share = np.divide(k, K_t[:, None, None], out=np.zeros_like(k), where=K_t[:, None, None] > 0)
+    rho1 = pair.start_of_contact + s
+    rho2 = pair.line_of_action_length - rho1
+    gear_speed = pinion_speed * stage.pinion.teeth / stage.gear.teeth
+    kin = mesh_kinematics(rho1, rho2, pinion_speed, gear_speed)
+    if options.friction == "constant":
+        mu = np.full_like(s, options.friction_coefficient)
+    else:
+        N = s.shape[2]
+        dy = pair.face_width / N
+        length = dy / np.cos(pair.base_helix_angle)
+        w = share * normal_load / length                                  # N/m of contact line
+        R = kin["R_t"] / np.cos(pair.base_helix_angle)
+        p_h = np.sqrt(np.maximum(w, 0) * E_star / (np.pi * R)) / 1e9       # GPa
+        mu = xu_friction_coefficient(kin["SR"], p_h, options.viscosity_cP, options.roughness_um, kin["Ve"], R)
+        mu = np.where(share > 0, np.nan_to_num(mu), 0.0)
+    lam = np.sign(kin["V2"] - kin["V1"])
+    alpha = pair.working_pressure_angle
+    e_c, e_z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    t = np.sin(alpha) * e_c + pinion_sign * np.cos(alpha) * np.cross(e_z, e_c)
+    tau = -pinion_sign * np.cross(t, e_z)
+    tangent_p = pair.pinion.base_radius * np.cross(t, e_z) * pinion_sign
+    y = slice_centres(pair.face_width, s.shape[2])
+    z = axial_sign * (y - pair.face_width / 2)
+    # contact points relative to the pinion centre, shape (P, K, N, 3)
+    r_p = tangent_p + rho1[..., None] * t + z[None, None, :, None] * e_z
+    r_g = r_p - pair.centre_distance * e_c
+    weight = (share * mu * lam)[..., None]                                 # per newton of F_m
+    force = np.sum(weight, axis=(1, 2)) * tau                              # (P, 3) on the pinion
+    m_p = np.sum(weight * np.cross(r_p, tau), axis=(1, 2))
+    m_g = np.sum(weight * np.cross(r_g, -tau), axis=(1, 2))
+    return np.concatenate([force, m_p, -force, m_g], axis=1)
