@@ -68,3 +68,81 @@ def sideband_amplitudes(frequency, amplitude, carrier: float, spacing: float, co
     lower = np.array([line_amplitude(frequency, amplitude, carrier - i * spacing, tolerance_bins) for i in k])
     upper = np.array([line_amplitude(frequency, amplitude, carrier + i * spacing, tolerance_bins) for i in k])
     return lower, upper
+
+
+def welch_psd(signal, sample_rate: float, segment: int | None = None):
+    """Welch power spectral density, Hann window, 50 % overlap [signal unit^2 / Hz].
+
+    Integrating it over frequency gives the signal's variance (``scipy.signal.welch`` with
+    ``scaling="density"``).
+    """
+    from scipy.signal import welch
+
+    x = np.asarray(signal, dtype=float)
+    nper = segment or min(x.size, 2 ** int(np.log2(max(x.size // 8, 16))))
+    return welch(x, fs=sample_rate, window="hann", nperseg=nper, scaling="density")
+
+
+def mesh_harmonics(frequency, amplitude, mesh_frequency: float, count: int = 5, tolerance_bins: int = 1):
+    """Amplitudes at the first ``count`` mesh harmonics: list of ``(h, f_h [Hz], A_h)``."""
+    f = np.asarray(frequency)
+    out = []
+    for h in range(1, count + 1):
+        if h * mesh_frequency > f[-1]:
+            break
+        out.append((h, h * mesh_frequency, line_amplitude(frequency, amplitude, h * mesh_frequency, tolerance_bins)))
+    return out
+
+
+def sideband_family(frequency, amplitude, carrier: float, spacing: float, max_order: int = 6,
+                    threshold: float | None = None, tolerance_bins: int = 0) -> dict:
+    """The sideband family ``carrier -+ k spacing`` around one mesh harmonic.
+
+    ``count`` is the number of consecutive orders ``k = 1, 2, ...`` whose lower *or* upper line
+    rises above ``threshold`` (default: 10 x the median amplitude within the family's band, a
+    robust noise floor). ``ser`` is the sideband energy ratio of the first three orders on each
+    side (the usual SER definition: their amplitude sum over the carrier's).
+
+    Returns
+    -------
+    dict with ``harmonic_Hz, spacing_Hz, count, amplitudes`` (list of ``[lower, upper]`` per
+    order, up to ``max(count, 3)``), ``carrier_amplitude, ser, noise_floor``.
+    """
+    f, a = np.asarray(frequency), np.asarray(amplitude)
+    band = np.abs(f - carrier) <= (max_order + 1) * spacing
+    floor = float(np.median(a[band])) if band.any() else 0.0
+    level = 10 * floor if threshold is None else threshold
+    lower, upper = sideband_amplitudes(f, a, carrier, spacing, max_order, tolerance_bins)
+    count = 0
+    for lo, up in zip(lower, upper):
+        if max(lo, up) > level:
+            count += 1
+        else:
+            break
+    carrier_amp = line_amplitude(f, a, carrier, tolerance_bins)
+    k = max(count, 3)
+    return {
+        "harmonic_Hz": float(carrier),
+        "spacing_Hz": float(spacing),
+        "count": int(count),
+        "amplitudes": [[float(lo), float(up)] for lo, up in zip(lower[:k], upper[:k])],
+        "carrier_amplitude": carrier_amp,
+        "ser": float((lower[:3].sum() + upper[:3].sum()) / carrier_amp) if carrier_amp > 0 else None,
+        "noise_floor": floor,
+    }
+
+
+def find_sideband_spacing(frequency, amplitude, carrier: float, candidates, max_order: int = 3) -> float | None:
+    """The candidate spacing [Hz] whose sideband pairs hold the most amplitude, order k weighted 1/k.
+
+    The weight favours the spacing whose *first* orders are strong: a spacing of a third of the true
+    one would otherwise see the true first-order lines at its third order and tie.
+    """
+    best, best_sum = None, 0.0
+    weight = 1.0 / np.arange(1, max_order + 1)
+    for spacing in candidates:
+        lo, up = sideband_amplitudes(frequency, amplitude, carrier, spacing, max_order, 0)
+        total = float(np.sum((lo + up) * weight))
+        if total > best_sum:
+            best, best_sum = float(spacing), total
+    return best
