@@ -503,6 +503,62 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_fe_check(args) -> int:
+    from geardyn.fe.check import fe_check, transverse_slice
+    from geardyn.train import Train
+
+    train = Train.from_case(args.case)
+    try:
+        stage = train.stage(args.stage)
+    except IndexError as err:
+        raise GeardynError(str(err)) from None
+    if args.crack is not None and not 0 < args.crack < 100:
+        raise GeardynError(f"--crack {args.crack:g}: a crack level between 0 and 100 %")
+    if not args.mesh_size > 0 or args.positions < 3:
+        raise GeardynError("--mesh-size must be > 0 mm and --positions at least 3")
+    try:
+        out = fe_check(transverse_slice(stage.geometry.pinion), transverse_slice(stage.geometry.gear),
+                       stage.pinion_material, stage.geometry.half_face_width, args.positions, args.mesh_size * 1e-3,
+                       (args.crack or 0) / 100)
+    except ImportError as err:
+        raise GeardynError(str(err)) from None
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        x = np.linspace(0, 1, len(out["stiffness_fe_N_per_m"]), endpoint=False)
+        ax.plot(x, np.array(out["stiffness_analytical_N_per_m"]) / 1e9, label="analytical (potential energy)")
+        ax.plot(x, np.array(out["stiffness_fe_N_per_m"]) / 1e9, label=f"FE ({out['mesh_size_mm']:g} mm)")
+        if "stiffness_cracked_fe_N_per_m" in out:
+            ax.plot(x, np.array(out["stiffness_cracked_analytical_N_per_m"]) / 1e9, "--", label="analytical, cracked")
+            ax.plot(x, np.array(out["stiffness_cracked_fe_N_per_m"]) / 1e9, "--", label="FE, cracked")
+        ax.set_xlabel("mesh position [mesh periods]")
+        ax.set_ylabel("slice mesh stiffness [10$^9$ N/m]")
+        ax.set_title(f"{stage.name}: transverse slice, analytical against FE")
+        ax.legend(fontsize="small")
+        fig.tight_layout()
+        _write_atomic(Path(args.plot), lambda p: fig.savefig(p, format="png", dpi=110))
+        plt.close(fig)
+    summary = {k: v for k, v in out.items() if not isinstance(v, (list, dict))}
+    summary["stage"] = stage.name
+    if args.json:
+        _print_json(summary)
+        return 0
+    print(f"{stage.name}: one transverse slice ({out['face_width_mm']:g} mm wide), {out['positions']} positions, "
+          f"FE mesh {out['mesh_size_mm']:g} mm ({out['elements']} triangles)")
+    print(f"  mean  analytical {out['analytical_mean_N_per_m'] / 1e9:.4f}  FE {out['fe_mean_N_per_m'] / 1e9:.4f}"
+          f"  [1e9 N/m]  error {out['error_mean_percent']:+.1f} %")
+    print(f"  min   analytical {out['analytical_min_N_per_m'] / 1e9:.4f}  FE {out['fe_min_N_per_m'] / 1e9:.4f}"
+          f"  [1e9 N/m]  error {out['error_min_percent']:+.1f} %")
+    if "crack_percent" in out:
+        print(f"  {out['crack_percent']:g} % crack: largest reduction analytical {out['reduction_analytical_percent']:.2f} %,"
+              f" FE {out['reduction_fe_percent']:.2f} %")
+    return 0
+
+
 def _add_fault_placement(p):
     p.add_argument("--faulty-gear", choices=["pinion", "gear"], default="pinion", help="gear with the fault (pinion)")
     p.add_argument("--half", choices=["left", "right", "both"], help="herringbone half with the fault (left)")
@@ -585,6 +641,16 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--unit", help="unit of the samples: m/s^2, g, mm/s^2, m/s, mm/s, um/s, m, mm, um")
         q.add_argument("--rpm", type=float, help="speed of the shaft of the gear of interest [rpm]")
         q.add_argument("--teeth", type=int, help="teeth of that gear (mesh frequency = teeth x rpm / 60)")
+
+    pe = sub.add_parser("fe-check", help="analytical against finite-element stiffness of one transverse slice")
+    pe.add_argument("case", help="case file (TOML) or built-in case name")
+    pe.add_argument("--stage", type=_positive_int, default=1, help="stage number (1)")
+    pe.add_argument("--positions", type=int, default=9, help="contact positions on the path of contact (9)")
+    pe.add_argument("--mesh-size", type=float, default=0.1, metavar="MM", help="element size on the loaded tooth (0.1 mm)")
+    pe.add_argument("--crack", type=float, metavar="PCT", help="also a root crack on pinion tooth 0")
+    pe.add_argument("--json", action="store_true", help="print JSON")
+    pe.add_argument("--plot", metavar="FILE.png", help="overlay both mesh stiffness curves")
+    pe.set_defaults(func=_cmd_fe_check)
 
     pa = sub.add_parser("analyze", help="condition indicators, mesh harmonics and sidebands of a signal")
     pa.add_argument("file", help="CSV, WAV, .npy/.npz, NetCDF or TDMS file")
