@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -559,6 +560,17 @@ def _cmd_fe_check(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    from geardyn.report import reproduce
+
+    t0 = time.perf_counter()
+    results = reproduce(args.out, quick=args.quick, progress=not args.no_progress)
+    out = Path(args.out)
+    print(f"wrote {out / 'report.html'} and {out / 'results.json'} ({results['mode']}, "
+          f"{time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
 def _add_fault_placement(p):
     p.add_argument("--faulty-gear", choices=["pinion", "gear"], default="pinion", help="gear with the fault (pinion)")
     p.add_argument("--half", choices=["left", "right", "both"], help="herringbone half with the fault (left)")
@@ -641,6 +653,12 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--unit", help="unit of the samples: m/s^2, g, mm/s^2, m/s, mm/s, um/s, m, mm, um")
         q.add_argument("--rpm", type=float, help="speed of the shaft of the gear of interest [rpm]")
         q.add_argument("--teeth", type=int, help="teeth of that gear (mesh frequency = teeth x rpm / 60)")
+
+    pr = sub.add_parser("reproduce", help="rebuild the seed paper's tables and figures as a report")
+    pr.add_argument("--quick", action="store_true", help="coarser grids, shorter simulations (< 3 minutes)")
+    pr.add_argument("--out", default="geardyn-report", metavar="DIR", help="output folder (geardyn-report/)")
+    pr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pr.set_defaults(func=_cmd_reproduce)
 
     pe = sub.add_parser("fe-check", help="analytical against finite-element stiffness of one transverse slice")
     pe.add_argument("case", help="case file (TOML) or built-in case name")

@@ -5,7 +5,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import find_peaks
 
-__all__ = ["amplitude_spectrum", "largest_peaks", "line_amplitude", "sideband_amplitudes"]
+__all__ = [
+    "amplitude_spectrum",
+    "find_sideband_spacing",
+    "largest_peaks",
+    "line_amplitude",
+    "mesh_harmonics",
+    "sideband_amplitudes",
+    "sideband_family",
+    "welch_psd",
+]
 
 
 def amplitude_spectrum(signal, sample_rate: float, window: str = "hann", detrend: bool = True):
@@ -99,8 +108,8 @@ def sideband_family(frequency, amplitude, carrier: float, spacing: float, max_or
     """The sideband family ``carrier -+ k spacing`` around one mesh harmonic.
 
     ``count`` is the number of consecutive orders ``k = 1, 2, ...`` whose lower *or* upper line
-    rises above ``threshold`` (default: 10 x the median amplitude within the family's band, a
-    robust noise floor). ``ser`` is the sideband energy ratio of the first three orders on each
+    rises above ``threshold`` (default: 10 x the median amplitude within the family's band, leaving
+    out +-2 bins around each of the family's lines: a robust noise floor). ``ser`` is the sideband energy ratio of the first three orders on each
     side (the usual SER definition: their amplitude sum over the carrier's).
 
     Returns
@@ -109,8 +118,15 @@ def sideband_family(frequency, amplitude, carrier: float, spacing: float, max_or
     order, up to ``max(count, 3)``), ``carrier_amplitude, ser, noise_floor``.
     """
     f, a = np.asarray(frequency), np.asarray(amplitude)
+    df = f[1] - f[0]
     band = np.abs(f - carrier) <= (max_order + 1) * spacing
-    floor = float(np.median(a[band])) if band.any() else 0.0
+    # the floor leaves out the Hann main lobes (+-2 bins) around every line of the family, fewer
+    # when the lines are so close that nothing would be left between them
+    lines = carrier + spacing * np.arange(-max_order, max_order + 1)
+    width = max(0, min(2, int((spacing / df - 2) // 2)))
+    off = np.min(np.abs(f[:, None] - lines[None, :]), axis=1) > (width + 0.01) * df
+    sel = band & off
+    floor = float(np.median(a[sel])) if sel.any() else (float(np.median(a[band])) if band.any() else 0.0)
     level = 10 * floor if threshold is None else threshold
     lower, upper = sideband_amplitudes(f, a, carrier, spacing, max_order, tolerance_bins)
     count = 0

@@ -186,11 +186,14 @@ class ToothFE:
 
 
 def _plane_strain_solver(p, tri, material, fixed_radius):
+    import logging
+
     import scipy.sparse.linalg as spla
     from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm, condense
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-    mesh = MeshTri(p, tri)
+    logging.getLogger("skfem").setLevel(logging.WARNING)
+    mesh = MeshTri(np.ascontiguousarray(p), np.ascontiguousarray(tri))
     basis = Basis(mesh, ElementVector(ElementTriP2()))
     lam, mu = lame_parameters(material.youngs_modulus, material.poisson_ratio)   # 3-D Lame = plane strain
     K = asm(linear_elasticity(lam, mu), basis)
