@@ -195,7 +195,50 @@ def bench_dynamics() -> dict:
     }
 
 
-BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics}
+def bench_sweep() -> dict:
+    """16-case sweep on a LocalCluster with 1 and with 2 worker processes (warm workers)."""
+    import shutil
+    import tempfile
+
+    from distributed import Client, LocalCluster
+
+    from geardyn.sweep import SweepSpec, run_case, run_sweep
+
+    spec = SweepSpec.model_validate({
+        "case": "paper", "simulation": {"duration_s": 0.2, "transient_s": 0.05, "sample_rate_Hz": 20000},
+        "axes": {"stage": [1, 2], "crack_percent": [0, 30, 50, 70], "pitting": ["none", "severe"]}})
+    tmp = Path(tempfile.mkdtemp())
+    serial = run_sweep(spec, tmp / "serial.zarr", serial=True, progress=False)   # also warms this process
+    serial = run_sweep(spec, tmp / "serial2.zarr", serial=True, progress=False)
+    case_time = float(np.mean(serial.case_times_s))
+    walls, computes = {}, {}
+    for n in (1, 2):
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                          silence_logs=50) as cluster, Client(cluster) as client:
+            client.run(run_case, spec.model_dump_json(), spec.cases()[0], 0)          # warm every worker
+            rep = run_sweep(spec, tmp / f"w{n}.zarr", client=client, progress=False)
+            walls[n], computes[n] = rep.wall_time_s, float(np.sum(rep.case_times_s))
+    shutil.rmtree(tmp)
+    cases = len(spec.cases())
+    overhead = (walls[1] - computes[1]) / cases          # wall time not spent computing cases, per case
+    worker_case = computes[1] / cases
+    return {
+        "name": "sweep",
+        "title": f"{cases}-case sweep (0.25 s simulated per case, paper train), LocalCluster of worker processes",
+        "rows": [
+            ("serial, in-process", f"{serial.wall_time_s:.1f} s", f"mean case {case_time:.2f} s"),
+            ("1 worker", f"{walls[1]:.1f} s", f"{cases / walls[1]:.2f} cases/s"),
+            ("2 workers", f"{walls[2]:.1f} s", f"{cases / walls[2]:.2f} cases/s"),
+            ("throughput 2 workers / 1 worker", f"{walls[1] / walls[2]:.2f}x", "target >= 1.7x (2 cores)"),
+            ("Dask overhead per case (1 worker: wall - compute)", f"{overhead * 1e3:.0f} ms",
+             f"{overhead / worker_case * 100:.1f} % of a case ({worker_case:.2f} s in the worker); target < 5 %"),
+            ("worker case time / serial case time", f"{worker_case / case_time:.2f}",
+             "a worker process computes a case more slowly than the warm serial process"),
+        ],
+    }
+
+
+BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics, "sweep": bench_sweep}
 
 
 def machine_line() -> str:

@@ -571,6 +571,22 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from geardyn.sweep import load_sweep, run_sweep
+
+    spec = load_sweep(args.sweep)
+    if args.workers is not None and args.workers < 1:
+        raise GeardynError("--workers must be >= 1")
+    out = Path(args.out)
+    if out.suffix != ".zarr":
+        raise GeardynError(f"--out {out}: the store must be a .zarr directory")
+    report = run_sweep(spec, out, workers=args.workers or 2, scheduler=args.scheduler, resume=args.resume,
+                       progress=not args.no_progress)
+    print(f"{out}: {report.done} cases done, {report.failed} failed, {report.skipped} kept from before, "
+          f"of {report.total}; {report.wall_time_s:.1f} s")
+    return 0
+
+
 def _add_fault_placement(p):
     p.add_argument("--faulty-gear", choices=["pinion", "gear"], default="pinion", help="gear with the fault (pinion)")
     p.add_argument("--half", choices=["left", "right", "both"], help="herringbone half with the fault (left)")
@@ -653,6 +669,16 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--unit", help="unit of the samples: m/s^2, g, mm/s^2, m/s, mm/s, um/s, m, mm, um")
         q.add_argument("--rpm", type=float, help="speed of the shaft of the gear of interest [rpm]")
         q.add_argument("--teeth", type=int, help="teeth of that gear (mesh frequency = teeth x rpm / 60)")
+
+    pw = sub.add_parser("sweep", help="fault sweeps on dask.distributed into a Zarr dataset")
+    pw.add_argument("sweep", help="sweep file (TOML) or built-in sweep name, e.g. 'paper-grid'")
+    pw.add_argument("--out", required=True, metavar="DIR.zarr", help="the Zarr store")
+    group = pw.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=int, help="worker processes of the local cluster (2)")
+    group.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use a running dask scheduler")
+    pw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
+    pw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pw.set_defaults(func=_cmd_sweep)
 
     pr = sub.add_parser("reproduce", help="rebuild the seed paper's tables and figures as a report")
     pr.add_argument("--quick", action="store_true", help="coarser grids, shorter simulations (< 3 minutes)")
