@@ -141,48 +141,60 @@ class ToothFE:
     _solve: object = None
     _nodes: np.ndarray = None
 
-    def compliance(self, roll_angle: float, exclusion: float | None = None) -> float:
-        """Tooth + body compliance per unit face width at a contact of roll angle ``u`` [m^2/N].
-
-        The load acts at the contact point of tooth 0's right flank, along the flank normal (angle
-        ``alpha_1`` to the normal of the centreline); the result is the section's rigid motion at
-        the load point along the force (module docstring).
-        """
+    def _load(self, roll_angle):
         g = self.gear
         a1 = g.contact_angle(roll_angle)
-        h_c = float(g.half_thickness(-a1))
-        X_c = float(g.centreline_position(-a1))
-        P = np.array([h_c, X_c])
+        P = np.array([float(g.half_thickness(-a1)), float(g.centreline_position(-a1))])
         force_dir = np.array([-np.cos(a1), -np.sin(a1)])       # pushes the flank toward the centreline and root
         basis = self._basis
-        dofs = basis.nodal_dofs                                 # (2, vertices)
-        p = self._nodes
-        i_load = int(np.argmin(np.sum((p.T - P) ** 2, axis=1)))
+        i_load = int(np.argmin(np.sum((self._nodes.T - P) ** 2, axis=1)))
         rhs = np.zeros(basis.N)
-        rhs[dofs[0, i_load]] = force_dir[0]
-        rhs[dofs[1, i_load]] = force_dir[1]
-        u = self._solve(rhs)
-        # sample the field on the section through P perpendicular to the centreline (tooth 0's y
-        # axis), at fixed points independent of the mesh, leaving out the load's neighbourhood
-        excl = exclusion if exclusion is not None else 0.25 * h_c
-        xs = np.linspace(-0.98 * h_c, 0.98 * h_c, 81)
-        xs = xs[np.abs(xs - h_c) > excl]
-        ys = np.full(xs.size, X_c)
-        probe = basis.probes(np.vstack([xs, ys]))              # (2 * points, N): x then y components
-        vals = probe @ u
+        rhs[basis.nodal_dofs[0, i_load]] = force_dir[0]
+        rhs[basis.nodal_dofs[1, i_load]] = force_dir[1]
+        return P, force_dir, self._solve(rhs)
+
+    def _section_motion(self, u, X_sec, h_sec, P, force_dir, exclusion=0.0):
+        """Rigid motion of the section at ``X_sec`` (half width ``h_sec``) at ``P`` along the force."""
+        xs = np.linspace(-0.98 * h_sec, 0.98 * h_sec, 81)
+        xs = xs[np.hypot(xs - P[0], X_sec - P[1]) > exclusion]
+        ys = np.full(xs.size, X_sec)
+        vals = self._basis.probes(np.vstack([xs, ys])) @ u     # x components, then y components
         ux, uy = vals[:xs.size], vals[xs.size:]
-        cx, cy = xs.mean(), X_c
-        # u = (tx - th (y - cy), ty + th (x - cx)): least squares for (tx, ty, th)
+        cx = xs.mean()
+        # u = (tx - th (y - X_sec), ty + th (x - cx)): least squares for (tx, ty, th)
         A = np.zeros((2 * xs.size, 3))
         A[0::2, 0] = 1
-        A[0::2, 2] = -(ys - cy)
+        A[0::2, 2] = -(ys - X_sec)
         A[1::2, 1] = 1
         A[1::2, 2] = xs - cx
         b = np.empty(2 * xs.size)
         b[0::2], b[1::2] = ux, uy
         tx, ty, th = np.linalg.lstsq(A, b, rcond=None)[0]
-        disp = np.array([tx - th * (P[1] - cy), ty + th * (P[0] - cx)])
-        return float(disp @ force_dir)
+        return float(np.array([tx - th * (P[1] - X_sec), ty + th * (P[0] - cx)]) @ force_dir)
+
+    def compliance(self, roll_angle: float, exclusion: float | None = None) -> float:
+        """Tooth + body compliance per unit face width at a contact of roll angle ``u`` [m^2/N].
+
+        The load acts at the contact point of tooth 0's right flank, along the flank normal (angle
+        ``alpha_1`` to the normal of the centreline); the result is the rigid motion of the section
+        through the contact point, at the load point along the force (module docstring).
+        """
+        P, force_dir, u = self._load(roll_angle)
+        h_c = P[0]
+        excl = exclusion if exclusion is not None else 0.25 * h_c
+        return self._section_motion(u, P[1], h_c, P, force_dir, excl)
+
+    def compliance_parts(self, roll_angle: float) -> dict:
+        """The compliance split into the body's share and the tooth's (beam) share [m^2/N].
+
+        ``body``: the rigid motion of the root section (``X_r``) at the load point along the force,
+        the counterpart of the fillet-foundation term; ``beam`` = total - body, the counterpart of
+        bending + shear + axial compression.
+        """
+        P, force_dir, u = self._load(roll_angle)
+        total = self._section_motion(u, P[1], P[0], P, force_dir, 0.25 * P[0])
+        body = self._section_motion(u, self.gear.root_position, self.gear.root_half_thickness, P, force_dir)
+        return {"total": total, "body": body, "beam": total - body}
 
 
 def _plane_strain_solver(p, tri, material, fixed_radius):
