@@ -17,7 +17,7 @@ import numpy as np
 
 from geardyn.errors import GeardynError
 from geardyn.faults import COUPLING_CASES
-from geardyn.io.results import write_atomic as _write_atomic
+from geardyn.io.results import json_default, write_atomic as _write_atomic
 
 EXIT_USAGE = 2
 
@@ -49,22 +49,20 @@ def _float_list(text: str) -> list[float]:
     return values
 
 
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(type(obj).__name__)
-
-
 def _print_json(obj):
-    print(json.dumps(obj, indent=2, default=_json_default))
+    print(json.dumps(obj, indent=2, default=json_default))
+
+
+def _stage(train, number: int):
+    """Stage ``number`` (1-based) of ``train``, or a user error naming the stages that exist."""
+    try:
+        return train.stage(number)
+    except IndexError as err:
+        raise GeardynError(str(err)) from None
 
 
 def _select_stages(train, number):
-    if number is None:
-        return train.stages
-    return [train.stage(number)]
+    return train.stages if number is None else [_stage(train, number)]
 
 
 # --- geardyn stiffness --------------------------------------------------------------------------
@@ -73,10 +71,7 @@ def _cmd_stiffness(args) -> int:
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
-    try:
-        stages = _select_stages(train, args.stage)
-    except IndexError as err:
-        raise GeardynError(str(err)) from None
+    stages = _select_stages(train, args.stage)
 
     if args.groove_widths is not None:
         out = []
@@ -175,10 +170,7 @@ def _cmd_faults_table(args) -> int:
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
-    try:
-        stage = train.stage(args.stage)
-    except IndexError as err:
-        raise GeardynError(str(err)) from None
+    stage = _stage(train, args.stage)
     if args.half is not None and stage.geometry.kind != "herringbone":
         raise GeardynError(f"--half {args.half}: stage {stage.index} is {stage.geometry.kind}; only herringbone "
                            "gears have halves")
@@ -248,24 +240,11 @@ def _plot_stiffness(results, path: Path, args):
 
 
 def _cmd_simulate(args) -> int:
-    from geardyn.faults import RootCrack, ToothFault
-    from geardyn.io.case import halves_of
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
-    try:
-        fault_stage = train.stage(args.stage)
-    except IndexError as err:
-        raise GeardynError(str(err)) from None
-    faults = {}
-    if args.crack is not None or args.pitting is not None:
-        if args.crack is not None and not 0 <= args.crack <= 100:
-            raise GeardynError(f"--crack {args.crack:g}: the crack level is a percentage of q_max, 0 to 100")
-        if args.half is not None and fault_stage.geometry.kind != "herringbone":
-            raise GeardynError(f"--half {args.half}: stage {args.stage} is {fault_stage.geometry.kind}")
-        faults[args.stage] = [ToothFault(args.faulty_gear, args.tooth, halves_of(args.half),
-                                         RootCrack(args.crack / 100) if args.crack is not None else None,
-                                         args.pitting or ())]
+    fault_stage = _stage(train, args.stage)
+    faults = {args.stage: _cli_faults(args, fault_stage)}     # the case's faults unless --crack/--pitting
     for v, name in ((args.duration, "--duration"), (args.sample_rate, "--sample-rate")):
         if not v > 0:
             raise GeardynError(f"{name} {v:g}: must be > 0")
@@ -285,7 +264,7 @@ def _cmd_simulate(args) -> int:
                             **({} if args.modes_below is not None else
                                {"progress": not args.json and sys.stderr.isatty() or args.progress}))
     summary = result.summary()
-    summary["faults"] = {f"stage{k}": [f.describe() for f in v] for k, v in faults.items()}
+    summary["faults"] = {f"stage{k}": [f.describe() for f in v] for k, v in faults.items() if v}
     if args.out:
         result.to_netcdf(Path(args.out))
     if args.plot:
@@ -509,10 +488,7 @@ def _cmd_fe_check(args) -> int:
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
-    try:
-        stage = train.stage(args.stage)
-    except IndexError as err:
-        raise GeardynError(str(err)) from None
+    stage = _stage(train, args.stage)
     if args.crack is not None and not 0 < args.crack < 100:
         raise GeardynError(f"--crack {args.crack:g}: a crack level between 0 and 100 %")
     if not args.mesh_size > 0 or args.positions < 3:

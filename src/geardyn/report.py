@@ -23,7 +23,7 @@ from geardyn import __version__
 from geardyn.analysis.spectra import find_sideband_spacing, largest_peaks, sideband_family
 from geardyn.errors import GeardynWarning
 from geardyn.faults import CRACK_LEVELS, PITTING_LEVELS, RootCrack, ToothFault, engagement_window
-from geardyn.io.results import write_atomic
+from geardyn.io.results import json_default, write_atomic
 from geardyn.studies import SEED_TABLE1, fault_table, groove_width_study, iso_comparison
 from geardyn.train import Train
 
@@ -287,19 +287,9 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: bool = Tr
     steps.run("figures", more_figures)
     results["step_times_s"] = steps.times
     results["total_time_s"] = float(sum(steps.times.values()))
-    write_atomic(out / "results.json", lambda p: p.write_text(json.dumps(results, indent=1, default=_jsonable)))
+    write_atomic(out / "results.json", lambda p: p.write_text(json.dumps(results, indent=1, default=json_default)))
     write_atomic(out / "report.html", lambda p: p.write_text(_html(results, figures), encoding="utf-8"))
     return results
-
-
-def _jsonable(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, slice):
-        return [obj.start, obj.stop]
-    raise TypeError(type(obj).__name__)
 
 
 def _fmt(v, digits=3):

@@ -5,7 +5,20 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-__all__ = ["write_atomic", "write_netcdf"]
+__all__ = ["json_default", "write_atomic", "write_netcdf"]
+
+
+def json_default(obj):
+    """``json.dumps(default=...)`` for NumPy scalars and arrays (and slices, as [start, stop])."""
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, slice):
+        return [obj.start, obj.stop]
+    raise TypeError(type(obj).__name__)
 
 
 def write_atomic(path, write) -> Path:
