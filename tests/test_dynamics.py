@@ -289,3 +289,17 @@ def test_reduced_model_matches_full(paper, healthy_model):
     assert np.all(np.max(np.abs(red["delta"] - full["delta"]), axis=0) < 1e-3 * ptp)
     everything = integrate_reduced(healthy_model, 0.1, 20000.0, 1e9, transient=0.05, dt=full["dt"])
     np.testing.assert_allclose(everything["delta"], full["delta"], rtol=0, atol=1e-9 * ptp.max())
+
+
+def test_coupling_caps_do_not_change_the_mesh_response(paper):
+    # MODEL.md §10.5: the left-right coupling stiffness is capped (1e11 N/m, 1e8 N m/rad) to keep
+    # the ODE tractable; raising the caps tenfold must leave the f_m line of the DTE within 2 %
+    # (measured: 7e-6), although the RK4 step falls from 7.1 to 2.5 us.
+    amplitudes = {}
+    for scale in (1.0, 10.0):
+        run = paper.simulate(0.16, 0.08, options=paper.dynamics_options(coupling_scale=scale))
+        for stage in (1, 2):
+            f, a = run.spectrum("dte", stage)
+            amplitudes[scale, stage] = line_amplitude(f, a, paper.stage(stage).mesh_frequency, 0)
+    for stage in (1, 2):
+        assert amplitudes[10.0, stage] == pytest.approx(amplitudes[1.0, stage], rel=0.02)

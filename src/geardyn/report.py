@@ -151,17 +151,17 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: bool = Tr
     def tvms_figure():
         st = train.stage(1)
         h = st.mesh_stiffness(slices=cfg["slices"], positions=cfg["positions"] // 2, periods=25, faults=())
-        fig, ax = plt.subplots(figsize=(8, 3.4))
+        fig, ax = plt.subplots(figsize=(10, 3.6))
         ax.plot(h.time * 1e3, h.total / 1e9, color="0.4", lw=0.8, label="healthy")
         for level in ("10%", "50%", "70%"):
             k = st.mesh_stiffness(slices=cfg["slices"], pinion_angle=h.angle, faults=_fault(level))
             ax.plot(k.time * 1e3, k.total / 1e9, lw=0.8, label=f"{level} crack + {LADDER[level][1]} pitting")
         w = engagement_window(st.geometry, "pinion", 0, 8) / st.pinion_speed * 1e3
         ax.axvspan(w[0], w[-1], color="C3", alpha=0.1, label="faulty tooth in mesh")
-        ax.set_xlim(0, 8)
+        ax.set_xlim(0, h.time[-1] * 1e3)
         ax.set_xlabel("time [ms]")
         ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
-        ax.set_title("Stage 1 TVMS over the start of a pinion revolution (left half faulty)")
+        ax.set_title("Stage 1 TVMS over one pinion revolution (faulty tooth 0, left half)")
         ax.legend(fontsize="x-small", loc="lower right")
         figures["tvms"] = _png(fig)
 
