@@ -50,7 +50,9 @@ LADDER = {"10%": (0.1, "slight"), "30%": (0.3, "transitional"), "50%": (0.5, "mo
 SETTINGS = {
     "quick": {"slices": 32, "positions": 128, "duration": 0.4, "transient": 0.1, "fe_positions": 5,
               "fe_mesh": 0.2e-3, "fe_stages": [1]},
-    "full": {"slices": 64, "positions": 256, "duration": 1.0, "transient": 0.3, "fe_positions": 9,
+    # 1.2 s (and 0.4 s) hold whole periods of the paper train's shaft and mesh frequencies (30, 12.5,
+    # 4.17, 750, 312.5 Hz: common period 1.2 s), so their lines fall on bins and leak nothing
+    "full": {"slices": 64, "positions": 256, "duration": 1.2, "transient": 0.3, "fe_positions": 9,
              "fe_mesh": 0.1e-3, "fe_stages": [1, 2]},
 }
 
@@ -407,7 +409,8 @@ def _html(r: dict, figures: dict) -> str:
                    [[x["level"], x["model_um"], x["seed_theoretical_um"], x["seed_experimental_um"],
                      x["error_vs_seed_experiment_percent"], x["seed_error_percent"]] for x in r["table9"]["rows"]]))
     sec.append("<h2>Sidebands</h2><p>Spacing found among the shaft frequencies (30, 12.5, 4.17 Hz) around the mesh "
-               "frequency of the DTE spectrum; count = orders above 10 × the band's median.</p>" + _table(
+               "frequency of the DTE spectrum; count = orders above both 10 × the band's noise floor and −60 dB of "
+               "the carrier.</p>" + _table(
                    ["stage", "case", "f_m [Hz]", "spacing [Hz]", "seed spacing [Hz]", "orders", "first-order [µm]",
                     "carrier [µm]"],
                    [[x["stage"], x["case"], x["mesh_frequency_Hz"], x["spacing_Hz"], x["seed_spacing_Hz"], x["count"],

@@ -104,12 +104,14 @@ def mesh_harmonics(frequency, amplitude, mesh_frequency: float, count: int = 5, 
 
 
 def sideband_family(frequency, amplitude, carrier: float, spacing: float, max_order: int = 6,
-                    threshold: float | None = None, tolerance_bins: int = 0) -> dict:
+                    threshold: float | None = None, tolerance_bins: int = 0, relative_threshold: float = 1e-3) -> dict:
     """The sideband family ``carrier -+ k spacing`` around one mesh harmonic.
 
     ``count`` is the number of consecutive orders ``k = 1, 2, ...`` whose lower *or* upper line
-    rises above ``threshold`` (default: 10 x the median amplitude within the family's band, leaving
-    out +-2 bins around each of the family's lines: a robust noise floor). ``ser`` is the sideband energy ratio of the first three orders on each
+    rises above ``threshold``. The default threshold is the larger of 10 x the noise floor (the
+    median amplitude within the family's band, leaving out +-2 bins around each of the family's
+    lines) and ``relative_threshold`` x the carrier (1e-3: -60 dB, about the dynamic range of a good
+    measurement chain; it keeps the round-off and transient residue of a clean simulation out). ``ser`` is the sideband energy ratio of the first three orders on each
     side (the usual SER definition: their amplitude sum over the carrier's).
 
     Returns
@@ -127,15 +129,15 @@ def sideband_family(frequency, amplitude, carrier: float, spacing: float, max_or
     off = np.min(np.abs(f[:, None] - lines[None, :]), axis=1) > (width + 0.01) * df
     sel = band & off
     floor = float(np.median(a[sel])) if sel.any() else (float(np.median(a[band])) if band.any() else 0.0)
-    level = 10 * floor if threshold is None else threshold
     lower, upper = sideband_amplitudes(f, a, carrier, spacing, max_order, tolerance_bins)
+    carrier_amp = line_amplitude(f, a, carrier, tolerance_bins)
+    level = max(10 * floor, relative_threshold * carrier_amp) if threshold is None else threshold
     count = 0
     for lo, up in zip(lower, upper):
         if max(lo, up) > level:
             count += 1
         else:
             break
-    carrier_amp = line_amplitude(f, a, carrier, tolerance_bins)
     k = max(count, 3)
     return {
         "harmonic_Hz": float(carrier),
