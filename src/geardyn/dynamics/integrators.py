@@ -256,6 +256,7 @@ def _dopri(t0, y0, h0, dt_out, n_samples, rtol, atol, h_max, limit, A, Bw, Ew, C
     K = np.empty((7, N))
     tmp = np.empty(N)
     ynew = np.empty(N)
+    enew = np.empty(N)
     dd = np.empty(nm)
     ff = np.empty(nm)
     fw = np.empty(n)
@@ -270,24 +271,30 @@ def _dopri(t0, y0, h0, dt_out, n_samples, rtol, atol, h_max, limit, A, Bw, Ew, C
         while t < t_target - 1e-15 * abs(t_target):
             hs = min(h, h_max, t_target - t)
             for st in range(1, 7):
+                # state index innermost: contiguous rows of K, which the compiler vectorises
                 for i in range(N):
-                    acc = y[i]
-                    for j in range(st):
-                        acc += hs * A[st, j] * K[j, i]
-                    tmp[i] = acc
+                    tmp[i] = y[i]
+                for j in range(st):
+                    c = hs * A[st, j]
+                    if c != 0.0:
+                        for i in range(N):
+                            tmp[i] += c * K[j, i]
                 _rhs(t + Cc[st] * hs, tmp, K[st], dd, ff, fw, minv, force, K_ptr, K_idx, K_val, C_ptr, C_idx, C_val,
                      m_dofs, m_grad, m_table, m_len, m_period, m_speed, m_damp, m_te_mean, m_te_amp, m_te_phase,
                      m_te_omega, m_backlash, m_friction, contact_loss, friction)
+            for i in range(N):
+                ynew[i] = y[i]
+                enew[i] = 0.0
+            for j in range(7):
+                cb, ce = hs * Bw[j], hs * Ew[j]
+                if cb != 0.0 or ce != 0.0:
+                    for i in range(N):
+                        ynew[i] += cb * K[j, i]
+                        enew[i] += ce * K[j, i]
             err = 0.0
             for i in range(N):
-                acc = y[i]
-                e = 0.0
-                for j in range(7):
-                    acc += hs * Bw[j] * K[j, i]
-                    e += hs * Ew[j] * K[j, i]
-                ynew[i] = acc
-                sc = atol[i] + rtol * max(abs(y[i]), abs(acc))
-                err += (e / sc) ** 2
+                sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+                err += (enew[i] / sc) ** 2
             err = np.sqrt(err / N)
             if err <= 1.0:
                 t += hs
