@@ -171,16 +171,18 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: bool = Tr
 
     # --- Table 4 --------------------------------------------------------------------------------
     def table4():
-        try:
-            from geardyn.fe.check import fe_check, transverse_slice
-        except ImportError as err:   # pragma: no cover - optional dependency
-            return {"error": str(err), "rows": []}
+        from geardyn.fe.check import fe_check, transverse_slice
+
         rows = []
-        for k in cfg["fe_stages"]:
-            st = train.stage(k)
-            r = fe_check(transverse_slice(st.geometry.pinion), transverse_slice(st.geometry.gear), st.pinion_material,
-                         st.geometry.half_face_width, cfg["fe_positions"], cfg["fe_mesh"], crack_level=0.5)
-            rows.append({"stage": st.name, **{key: v for key, v in r.items() if not isinstance(v, (list, dict))}})
+        try:
+            for k in cfg["fe_stages"]:
+                st = train.stage(k)
+                r = fe_check(transverse_slice(st.geometry.pinion), transverse_slice(st.geometry.gear),
+                             st.pinion_material, st.geometry.half_face_width, cfg["fe_positions"], cfg["fe_mesh"],
+                             crack_level=0.5)
+                rows.append({"stage": st.name, **{key: v for key, v in r.items() if not isinstance(v, (list, dict))}})
+        except ImportError as err:       # gmsh / scikit-fem are optional: pip install 'geardyn[fe]'
+            return {"error": str(err), "rows": [], "seed": SEED_TABLE4}
         return {"rows": rows, "seed": SEED_TABLE4}
 
     results["table4"] = steps.run("Table 4 (FE check)", table4)
@@ -368,6 +370,9 @@ def _html(r: dict, figures: dict) -> str:
                      x["coupled_reduction_percent"]] for x in r["table3"]["rows_max"]]))
     sec.append(f'<h2>TVMS, healthy and faulty</h2><img alt="TVMS" src="data:image/png;base64,{figures["tvms"]}">')
     t4 = r["table4"]
+    if not t4["rows"]:
+        sec.append("<h2>Table 4 — analytical against finite element</h2><p>Not run: "
+                   f"{html.escape(t4.get('error', ''))}. Install it with <code>pip install 'geardyn[fe]'</code>.</p>")
     if t4["rows"]:
         sec.append("<h2>Table 4 — analytical against finite element</h2><p>One transverse slice, gmsh + scikit-fem, "
                    "plane strain; the same linear Hertz term in both. <b>The two do not agree within 5 %</b>: the "
