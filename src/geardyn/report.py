@@ -181,7 +181,7 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: bool = Tr
                              st.pinion_material, st.geometry.half_face_width, cfg["fe_positions"], cfg["fe_mesh"],
                              crack_level=0.5)
                 rows.append({"stage": st.name, **{key: v for key, v in r.items() if not isinstance(v, (list, dict))}})
-        except ImportError as err:       # gmsh / scikit-fem are optional: pip install 'geardyn[fe]'
+        except ImportError as err:       # gmsh / scikit-fem missing (or their native libraries)
             return {"error": str(err), "rows": [], "seed": SEED_TABLE4}
         return {"rows": rows, "seed": SEED_TABLE4}
 
@@ -372,7 +372,7 @@ def _html(r: dict, figures: dict) -> str:
     t4 = r["table4"]
     if not t4["rows"]:
         sec.append("<h2>Table 4 — analytical against finite element</h2><p>Not run: "
-                   f"{html.escape(t4.get('error', ''))}. Install it with <code>pip install 'geardyn[fe]'</code>.</p>")
+                   f"{html.escape(t4.get('error', ''))}. Install them with <code>pip install gmsh scikit-fem</code>.</p>")
     if t4["rows"]:
         sec.append("<h2>Table 4 — analytical against finite element</h2><p>One transverse slice, gmsh + scikit-fem, "
                    "plane strain; the same linear Hertz term in both. <b>The two do not agree within 5 %</b>: the "

@@ -37,7 +37,7 @@ def _require():
         import gmsh  # noqa: F401
         import skfem  # noqa: F401
     except ImportError as err:  # pragma: no cover - optional dependency
-        raise ImportError("the finite-element check needs gmsh and scikit-fem: pip install 'geardyn[fe]'") from err
+        raise ImportError("the finite-element check needs gmsh and scikit-fem: pip install gmsh scikit-fem") from err
 
 
 def _mesh(points, hole_radius, refine_curves_fn, size_min, size_max, crack=None, refine_box=None):
