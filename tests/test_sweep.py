@@ -90,8 +90,6 @@ def test_killed_worker_loses_nothing(spec, serial, tmp_path):
 def test_interrupted_client_resumes(spec, serial, tmp_path):
     # Kill the whole `geardyn sweep` process group after two cases are stored, then resume: the
     # finished cases are kept (not recomputed), the rest run, and the dataset equals the serial run.
-    import json
-
     sweep_file = tmp_path / "sweep.toml"
     sweep_file.write_text(_toml(SWEEP))
     store = tmp_path / "interrupted.zarr"
@@ -119,7 +117,6 @@ def test_interrupted_client_resumes(spec, serial, tmp_path):
     assert_same(after, serial)
     # the kept cases were not rewritten
     np.testing.assert_array_equal(after["wall_time_s"].values[kept], before["wall_time_s"].values[kept])
-    del json
 
 
 def test_failing_case_is_recorded(tmp_path):

@@ -569,6 +569,14 @@ def _add_fault_placement(p):
     p.add_argument("--tooth", type=int, default=0, help="faulty tooth number (0)")
 
 
+def _add_fault_options(p):
+    """Where the fault sits, and what it is (``geardyn stiffness`` and ``geardyn simulate``)."""
+    _add_fault_placement(p)
+    p.add_argument("--crack", type=float, metavar="PCT", help="root crack level, %% of q_max (seed: 10, 30, 50, 70)")
+    p.add_argument("--pitting", choices=["slight", "transitional", "moderate", "severe"],
+                   help="pitting level of the seed's Table 2, in the default layout")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from geardyn import __version__
 
@@ -588,10 +596,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--iso", action="store_true", help="add the ISO 6336-1 mean stiffness")
     p.add_argument("--groove-widths", type=_float_list, metavar="MM,MM,...",
                    help="relief-groove width study (seed Table 1 analog)")
-    _add_fault_placement(p)
-    p.add_argument("--crack", type=float, metavar="PCT", help="root crack level, %% of q_max (seed: 10, 30, 50, 70)")
-    p.add_argument("--pitting", choices=["slight", "transitional", "moderate", "severe"],
-                   help="pitting level of the seed's Table 2, in the default layout")
+    _add_fault_options(p)
     p.add_argument("--revolution", action="store_true", help="TVMS over one revolution of the faulty gear")
     p.set_defaults(func=_cmd_stiffness)
 
@@ -615,9 +620,7 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--transient", type=float, default=0.3, help="discarded start [s] (0.3)")
     ps.add_argument("--sample-rate", type=float, default=20000.0, help="output rate [Hz] (20000)")
     ps.add_argument("--stage", type=_positive_int, default=1, help="stage with the fault (1)")
-    _add_fault_placement(ps)
-    ps.add_argument("--crack", type=float, metavar="PCT", help="root crack level, %% of q_max")
-    ps.add_argument("--pitting", choices=["slight", "transitional", "moderate", "severe"], help="pitting level")
+    _add_fault_options(ps)
     ps.add_argument("--friction", action="store_true", help="EHL friction after Xu et al. 2007")
     ps.add_argument("--integrator", default="rk4",
                     choices=["rk4", "dopri54", "scipy-rk45", "scipy-dop853", "scipy-lsoda"], help="(rk4)")

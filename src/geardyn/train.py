@@ -138,7 +138,7 @@ class Stage:
         The TVMS is tabulated over one mesh period when healthy and over one revolution of the
         faulty gear otherwise (MODEL.md §10.7), so a single faulty tooth shows once per revolution.
         """
-        from geardyn.dynamics.build import DynamicsOptions, StageInput, friction_table
+        from geardyn.dynamics.build import DynamicsOptions, StageInput, axial_sign, friction_table, pinion_rotation_sign
         from geardyn.stiffness.mesh import half_mesh_stiffness, mesh_angles
 
         faults = self.faults if faults is None else list(faults)
@@ -157,14 +157,13 @@ class Stage:
                                        {"pinion": model.pinion.profile, "gear": model.gear.profile})
             mp, mg = self.pinion_material, self.gear_material
             e_star = 1 / ((1 - mp.poisson_ratio**2) / mp.youngs_modulus + (1 - mg.poisson_ratio**2) / mg.youngs_modulus)
-            sign = 1 if self.index % 2 == 1 else -1
+            sign = pinion_rotation_sign(self.index)
             friction = []
             for half in range(self.geometry.halves):
                 res = half_mesh_stiffness(model, angles, opts, [d for d in damages if d.half == half],
                                           phase=self.geometry.stagger if half == 1 else 0.0, return_slices=True)
-                sigma = 0 if self.geometry.kind == "spur" else (-1 if half == 0 else 1)
                 friction.append(friction_table(self.geometry, res, self.pinion_speed,
-                                               self.normal_load / self.geometry.halves, sign, sigma or -1,
+                                               self.normal_load / self.geometry.halves, sign, axial_sign(half),
                                                options, e_star))
             friction = tuple(friction)
         return StageInput(

@@ -23,7 +23,23 @@ from geardyn.dynamics.friction import mesh_kinematics, xu_friction_coefficient
 from geardyn.geometry import StageGeometry, slice_centres
 from geardyn.materials import Material
 
-__all__ = ["DynamicsOptions", "GearBody", "StageInput", "build_model", "fourier_tvms", "friction_table"]
+__all__ = ["DynamicsOptions", "GearBody", "StageInput", "build_model", "fourier_tvms", "friction_table", "pinion_rotation_sign", "axial_sign"]
+
+
+def pinion_rotation_sign(stage_number: int) -> int:
+    """Sense of rotation about ``+z`` of stage ``stage_number``'s pinion (1-based): +1, -1, +1, ...
+
+    The stage-1 pinion turns about ``+z``; each pinion shares the previous stage's gear shaft.
+    """
+    return 1 if stage_number % 2 == 1 else -1
+
+
+def axial_sign(half: int) -> int:
+    """``sigma`` of the flank normal's axial component: -1 for the left half (or the only mesh), +1 right.
+
+    It multiplies ``sin(beta_b)``, so it has no effect on spur stages (MODEL.md §10.2).
+    """
+    return -1 if half == 0 else 1
 
 
 @dataclass(frozen=True)
@@ -191,10 +207,10 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
     bodies: list[Body] = []
     meshes: list[Mesh] = []
     springs: list[Spring] = []
-    sign = 1
     first_pinion, last_gear = [], []
     previous_gear: list[int] = []
     for k, st in enumerate(stages, start=1):
+        sign = pinion_rotation_sign(k)
         geo = st.geometry
         gear_speed = st.pinion_speed * geo.pinion.teeth / geo.gear.teeth
         p_idx = list(range(len(bodies), len(bodies) + geo.halves))
@@ -235,8 +251,7 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
         pair = geo.pair
         mesh_freq = geo.pinion.teeth * st.pinion_speed / (2 * np.pi)
         for half in range(geo.halves):
-            sigma = 0 if geo.kind == "spur" else (-1 if half == 0 else 1)
-            grad = mesh_gradient(geo, sign, sigma or -1, options.contact_point)
+            grad = mesh_gradient(geo, sign, axial_sign(half), options.contact_point)
             table = np.asarray(st.tvms[half], dtype=float)
             if options.tvms == "fourier":
                 periods = int(round(st.table_period * geo.pinion.teeth / (2 * np.pi)))
@@ -256,7 +271,6 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
                 te_phases=np.asarray(options.te_phases or [0.0] * len(options.te_amplitudes), dtype=float),
                 mesh_frequency=mesh_freq, backlash=options.backlash, friction_table=fric, stage=k, half=half,
             ))
-        sign = -sign
     n = 6 * len(bodies)
     torque = np.zeros(n)
     load_damping = np.zeros(n)

@@ -369,9 +369,13 @@ def first_order_eigenvalues(model: DynamicModel) -> np.ndarray:
     return np.linalg.eigvals(A)
 
 
-def stable_step(model: DynamicModel, accuracy_fraction: float = 80.0) -> float:
-    """Largest RK4 step [s]: ``0.8 * 2.83 / |lambda|_max`` and ``T_m / accuracy_fraction`` (MODEL.md §10.9)."""
-    lam = np.abs(first_order_eigenvalues(model)).max()
+def stable_step(model: DynamicModel, accuracy_fraction: float = 80.0, lam_max: float | None = None) -> float:
+    """Largest RK4 step [s]: ``0.8 * 2.83 / |lambda|_max`` and ``T_m / accuracy_fraction`` (MODEL.md §10.9).
+
+    ``lam_max`` [1/s] is the largest eigenvalue magnitude of the first-order system (computed from
+    ``model`` when not given; the reduced model passes its own).
+    """
+    lam = np.abs(first_order_eigenvalues(model)).max() if lam_max is None else lam_max
     t_mesh = min(1.0 / m.mesh_frequency for m in model.meshes)
     return min(0.8 * 2.83 / lam, t_mesh / accuracy_fraction)
 
@@ -430,7 +434,7 @@ def integrate(model: DynamicModel, duration: float, sample_rate: float, *, trans
     t0 = _time.perf_counter()
     info = {"method": method}
     if method == "rk4":
-        h = dt if dt is not None else min(0.8 * 2.83 / lam, 1 / max(m.mesh_frequency for m in model.meshes) / 80)
+        h = dt if dt is not None else stable_step(model, lam_max=lam)
         per = max(1, int(np.ceil(dt_out / h)))
         h = dt_out / per
         info.update(dt=h, steps=per * n_total)

@@ -26,7 +26,7 @@ import numba as nb
 import numpy as np
 
 from geardyn.dynamics.assembly import DynamicModel
-from geardyn.dynamics.integrators import compile_model, first_order_eigenvalues
+from geardyn.dynamics.integrators import compile_model, first_order_eigenvalues, stable_step
 from geardyn.dynamics.modes import modal_analysis
 from geardyn.errors import SolverError
 
@@ -198,9 +198,7 @@ def integrate_reduced(model: DynamicModel, duration: float, sample_rate: float, 
     r = Phi.shape[1]
     # step from the retained first-order system and the accuracy limit
     Ar = np.block([[np.zeros((r, r)), np.eye(r)], [-np.diag(lam), -D]])
-    lam_max = np.abs(np.linalg.eigvals(Ar)).max()
-    t_mesh = min(1.0 / m.mesh_frequency for m in model.meshes)
-    h = dt or min(0.8 * 2.83 / lam_max, t_mesh / accuracy_fraction)
+    h = dt or stable_step(model, accuracy_fraction, lam_max=np.abs(np.linalg.eigvals(Ar)).max())
     dt_out = 1.0 / sample_rate
     per = max(1, int(np.ceil(dt_out / h)))
     h = dt_out / per

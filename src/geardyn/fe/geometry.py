@@ -14,7 +14,7 @@ import numpy as np
 
 from geardyn.geometry import GearGeometry
 
-__all__ = ["tooth_flank", "gear_outline", "tooth_frame_point"]
+__all__ = ["tooth_flank", "gear_outline"]
 
 
 def tooth_flank(gear: GearGeometry, points: int = 60) -> np.ndarray:
@@ -96,7 +96,3 @@ def gear_outline(gear: GearGeometry, flank_points: int = 60, fillet_points: int 
     outline = np.vstack(pieces)
     return outline[::-1]                                # counter-clockwise
 
-
-def tooth_frame_point(h: float, X: float) -> np.ndarray:
-    """A tooth-frame point ``(h, X)`` of tooth 0 in gear coordinates [m]."""
-    return np.array([h, X])

@@ -41,7 +41,7 @@ def _require():
 
 
 def _mesh(points, hole_radius, refine_curves_fn, size_min, size_max, crack=None, refine_box=None):
-    """Mesh a polygon with a circular hole; returns (nodes (2, n), triangles (3, m), crack node pairs)."""
+    """Mesh a polygon with a circular hole (optionally a crack seam); returns (nodes (2, n), triangles (3, m))."""
     import gmsh
 
     gmsh.initialize(interruptible=False)
@@ -96,14 +96,11 @@ def _mesh(points, hole_radius, refine_curves_fn, size_min, size_max, crack=None,
             pg_mouth = gmsh.model.addPhysicalGroup(0, [pa])
             gmsh.model.addPhysicalGroup(2, [surf])
         gmsh.model.mesh.generate(2)
-        pairs = np.zeros((0, 2), dtype=int)
         if crack_line is not None:
-            before = set(gmsh.model.mesh.getNodes()[0].tolist())
             gmsh.plugin.setNumber("Crack", "Dimension", 1)
             gmsh.plugin.setNumber("Crack", "PhysicalGroup", pg)
             gmsh.plugin.setNumber("Crack", "OpenBoundaryPhysicalGroup", pg_mouth)
             gmsh.plugin.run("Crack")
-            del before
         node_tags, coords, _ = gmsh.model.mesh.getNodes()
         index = {t: i for i, t in enumerate(node_tags)}
         p = coords.reshape(-1, 3)[:, :2].T
@@ -114,7 +111,7 @@ def _mesh(points, hole_radius, refine_curves_fn, size_min, size_max, crack=None,
         used = np.unique(tri)                   # drop nodes no triangle uses (e.g. the arcs' centre)
         renumber = np.full(p.shape[1], -1)
         renumber[used] = np.arange(used.size)
-        return p[:, used], renumber[tri], pairs
+        return p[:, used], renumber[tri]
     finally:
         gmsh.finalize()
 
@@ -201,7 +198,7 @@ def _plane_strain_solver(p, tri, material, fixed_radius):
     import logging
 
     import scipy.sparse.linalg as spla
-    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm, condense
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
     logging.getLogger("skfem").setLevel(logging.WARNING)
@@ -218,7 +215,6 @@ def _plane_strain_solver(p, tri, material, fixed_radius):
         u[free] = lu.solve(rhs[free])
         return u
 
-    del condense
     return basis, solve
 
 
@@ -268,7 +264,7 @@ def build_tooth_fe(gear: GearGeometry, material: Material, mesh_size: float = 0.
         crack = (i_seg + 1, np.array([x_surface, X_r]) + length * np.array([-np.sin(crack_angle), np.cos(crack_angle)]))
     box = ((-gear.tip_radius * np.sin(1.5 * np.pi / gear.teeth), gear.tip_radius * np.sin(1.5 * np.pi / gear.teeth)),
            (gear.root_radius - 2 * gear.normal_module, gear.tip_radius + 1e-4))
-    p, tri, _ = _mesh(outline, gear.bore_radius, refine, mesh_size, far, crack, box)
+    p, tri = _mesh(outline, gear.bore_radius, refine, mesh_size, far, crack, box)
     basis, solve = _plane_strain_solver(p, tri, material, gear.bore_radius * 1.0001)
     fe = ToothFE(gear, material, tri.shape[1], mesh_size)
     fe._basis, fe._solve, fe._nodes = basis, solve, p
@@ -287,7 +283,7 @@ def cantilever_fe(length: float, height: float, material: Material, mesh_size: f
     import scipy.sparse.linalg as spla
 
     pts = np.array([[0, -height / 2], [length, -height / 2], [length, height / 2], [0, height / 2]])
-    p, tri, _ = _mesh(pts, 0.0, lambda lines: [], mesh_size, mesh_size, None, None)
+    p, tri = _mesh(pts, 0.0, lambda lines: [], mesh_size, mesh_size, None, None)
     mesh = MeshTri(p, tri)
     basis = Basis(mesh, ElementVector(ElementTriP2()))
     lam, mu = lame_parameters(material.youngs_modulus, material.poisson_ratio)
