@@ -57,7 +57,7 @@ def _paper_stage(number: int):
 def bench_tvms() -> dict:
     """Healthy TVMS of the paper's stage 1 herringbone pair (64 slices/half, 256 positions)."""
     from geardyn.stiffness.components import hertz_stiffness_linear
-    from geardyn.stiffness.mesh import mesh_angles
+    from geardyn.stiffness.tvms import mesh_angles
     from geardyn.stiffness.quadrature import tooth_compliances_quad
 
     stage = _paper_stage(1)
@@ -208,15 +208,15 @@ def bench_sweep() -> dict:
         "case": "paper", "simulation": {"duration_s": 0.2, "transient_s": 0.05, "sample_rate_Hz": 20000},
         "axes": {"stage": [1, 2], "crack_percent": [0, 30, 50, 70], "pitting": ["none", "severe"]}})
     tmp = Path(tempfile.mkdtemp())
-    serial = run_sweep(spec, tmp / "serial.zarr", serial=True, progress=False)   # also warms this process
-    serial = run_sweep(spec, tmp / "serial2.zarr", serial=True, progress=False)
+    serial = run_sweep(spec, tmp / "serial.zarr", serial=True, progress=None)   # also warms this process
+    serial = run_sweep(spec, tmp / "serial2.zarr", serial=True, progress=None)
     case_time = float(np.mean(serial.case_times_s))
     walls, computes = {}, {}
     for n in (1, 2):
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                           silence_logs=50) as cluster, Client(cluster) as client:
             client.run(run_case, spec.model_dump_json(), spec.cases()[0], 0)          # warm every worker
-            rep = run_sweep(spec, tmp / f"w{n}.zarr", client=client, progress=False)
+            rep = run_sweep(spec, tmp / f"w{n}.zarr", client=client, progress=None)
             walls[n], computes[n] = rep.wall_time_s, float(np.sum(rep.case_times_s))
     shutil.rmtree(tmp)
     cases = len(spec.cases())

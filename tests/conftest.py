@@ -33,6 +33,25 @@ def paper_train():
     return train
 
 
+@pytest.fixture(scope="module")
+def paper():
+    """The reference study's train, built from the built-in case."""
+    return Train.from_case("paper")
+
+
+@pytest.fixture(scope="module")
+def healthy_model(paper):
+    """Its healthy 48-DOF model."""
+    return paper.dynamic_model()
+
+
+@pytest.fixture(scope="module")
+def healthy_run(paper):
+    """0.8 s of the healthy train after 0.2 s: whole periods of 750, 312.5, 30 and 12.5 Hz, so every
+    line falls on a bin (1.25 Hz)."""
+    return paper.simulate(duration=0.8, transient=0.2)
+
+
 @pytest.fixture(autouse=True)
 def _quiet_sainsot():
     """The seed pinion is outside Sainsot's fitted range; that warning has its own test."""

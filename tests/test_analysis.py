@@ -7,7 +7,7 @@ import pytest
 from scipy.special import jv
 
 from geardyn.analysis import indicators as ind
-from geardyn.analysis.integration import integrate_spectral
+from geardyn.analysis.spectral_integration import integrate_spectral
 from geardyn.analysis.spectra import (
     amplitude_spectrum,
     find_sideband_spacing,

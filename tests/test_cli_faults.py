@@ -59,12 +59,12 @@ def test_half_on_a_spur_gear_exit_2(tmp_path, capsys):
     assert main(["stiffness", write(tmp_path, spur + CRACK)]) == 2
     assert "has no halves" in capsys.readouterr().err
     assert main(["stiffness", write(tmp_path, spur), "--crack", "30", "--half", "right"]) == 2
-    assert "only herringbone gears have halves" in capsys.readouterr().err
+    assert "--half: a spur stage has one mesh" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("args, expected", [
-    (["--crack", "150"], "percentage of q_max, 0 to 100"),
-    (["--crack", "30", "--tooth", "25"], "pinion tooth 25 does not exist"),
+    (["--crack", "150"], "--crack: crack level = 150 %: allowed 0 to 100 %"),
+    (["--crack", "30", "--tooth", "25"], "--tooth: pinion tooth 25 does not exist"),
     (["--tooth", "3"], "add --crack PCT or --pitting LEVEL"),
 ])
 def test_cli_fault_options_errors(capsys, args, expected):

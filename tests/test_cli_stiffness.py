@@ -43,7 +43,7 @@ INVALID = [
     ("poisson_ratio = 0.3", "poisson_ratio = 0.6", "material.poisson_ratio = 0.6"),
     ("input_speed_rpm = 1800", "input_speed_rpm = 0", "operating.input_speed_rpm = 0"),
     ("normal_module_mm = 2", "normal_module_mm = -2", "stage[0].normal_module_mm = -2"),
-    ("relief_groove_width_mm = 3", "relief_groove_width_mm = 50", "relief_groove_width_mm = 50.0: must be below"),
+    ("relief_groove_width_mm = 3", "relief_groove_width_mm = 50", "stage[0].relief_groove_width_mm (stage1): relief groove width 50 mm: must be below"),
     ("teeth = 60", "teeth = 60\nbore_radius_typo_mm = 3", "stage[0].gear.bore_radius_typo_mm: unknown key"),
     ("[operating]\ninput_speed_rpm = 1800\ninput_torque_Nm = 200", "", "operating: required key is missing"),
     ("teeth = 25\nbore_radius_mm = 20", "teeth = 25\nbore_radius_mm = 24", "bore radius 24.000 mm is not below the root"),

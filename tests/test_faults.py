@@ -18,8 +18,8 @@ from geardyn.faults import (
     pitting_layout,
 )
 from geardyn.geometry import pitch_point_height, tooth_profile
-from geardyn.stiffness.mesh import PairModel, StiffnessOptions, ToothModel, half_mesh_stiffness, mesh_angles
-from geardyn.studies import fault_reductions, fault_table
+from geardyn.stiffness.tvms import PairModel, StiffnessOptions, ToothModel, half_mesh_stiffness, mesh_angles
+from geardyn.reproduction.tables import fault_reductions, fault_table
 
 
 @pytest.fixture(scope="module")
@@ -201,24 +201,24 @@ def test_crack_profiles_along_width():
 
 
 def test_seed_table3_orderings(stage1):
-    # Only the orderings the seed states (MODEL.md §7.5 says why no value is asserted): pitting
+    # Only the orderings the seed states (docs/theory.md §7 says why no value is asserted): pitting
     # dominates at the slight (10 %) crack and the crack dominates at 70 %, for every pitting level,
     # at both instants t1 and t2.
     for instant in ("t1", "t2"):
         rows = fault_table(stage1, positions=128, slices=32, instant=instant)
         assert len(rows) == 16
         for r in rows:
-            if r["crack"] == "slight":
-                assert r["pitting_influence_percent"] > r["crack_influence_percent"], r
-            if r["crack"] == "severe":
-                assert r["crack_influence_percent"] > r["pitting_influence_percent"], r
+            if r.crack == "slight":
+                assert r.pitting_influence_percent > r.crack_influence_percent, r
+            if r.crack == "severe":
+                assert r.crack_influence_percent > r.pitting_influence_percent, r
 
 
 def test_fault_reductions_summary(stage1):
     out = fault_reductions(stage1, [ToothFault(crack=RootCrack(0.5), pitting="moderate")], positions=128, slices=32)
-    assert out["reduction_percent_max"] >= max(out["reduction_percent_t1"], out["reduction_percent_t2"])
-    assert out["faulty_min_N_per_m"] < out["healthy_mean_N_per_m"]
-    assert out["coupling_case"] in (2, 3)
+    assert out.reduction_percent_max >= max(out.reduction_percent_t1, out.reduction_percent_t2)
+    assert out.faulty_min_N_per_m < out.healthy_mean_N_per_m
+    assert out.coupling_case in (2, 3)
 
 
 @pytest.mark.parametrize("fault, message", [

@@ -8,8 +8,6 @@ finding, not something to tune away.
 import numpy as np
 import pytest
 
-pytest.importorskip("gmsh")
-pytest.importorskip("skfem")
 
 from geardyn.fe.solve import build_tooth_fe, cantilever_fe  # noqa: E402
 from geardyn.geometry import GearGeometry, PairGeometry  # noqa: E402

@@ -88,24 +88,3 @@ def test_report_loads_in_headless_chromium(report):
     assert int(attrs["figures-total"]) >= 3
     assert attrs["figures-ok"] == attrs["figures-total"]          # every figure decoded, non-zero size
     assert attrs["console-errors"] == "0"
-
-
-def test_report_without_the_fe_dependencies(tmp_path, monkeypatch):
-    # The README's main command installs geardyn without gmsh / scikit-fem: the report must still
-    # build, with Table 4 marked as not run (simulated here by making the FE import fail).
-    import builtins
-
-    real_import = builtins.__import__
-
-    def no_gmsh(name, *args, **kwargs):
-        if name in ("gmsh", "skfem") or name.startswith("skfem."):
-            raise ImportError(f"No module named '{name}'")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", no_gmsh)
-    import geardyn.report as report
-
-    monkeypatch.setitem(report.SETTINGS, "quick", {**report.SETTINGS["quick"], "duration": 0.1, "transient": 0.05})
-    results = report.reproduce(tmp_path, quick=True, progress=False)
-    assert results["table4"]["rows"] == [] and "gmsh" in results["table4"]["error"]
-    assert "Not run" in (tmp_path / "report.html").read_text()

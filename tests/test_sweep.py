@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("distributed")
-pytest.importorskip("zarr")
 
 from geardyn.sweep import STATUS_DONE, STATUS_FAILED, SweepSpec, open_sweep, run_sweep  # noqa: E402
 
@@ -33,7 +31,7 @@ def spec():
 @pytest.fixture(scope="module")
 def serial(spec, tmp_path_factory):
     store = tmp_path_factory.mktemp("serial") / "serial.zarr"
-    report = run_sweep(spec, store, serial=True, progress=False)
+    report = run_sweep(spec, store, serial=True, progress=None)
     assert report.done == 6 and report.failed == 0
     return open_sweep(store).load()
 
@@ -47,7 +45,7 @@ def test_local_cluster_equals_serial(spec, serial, tmp_path):
     # A real LocalCluster with 2 worker processes: every case exactly as the serial run (the cases
     # are deterministic, noise seeded by the case index), every case done once.
     store = tmp_path / "dask.zarr"
-    report = run_sweep(spec, store, workers=2, progress=False)
+    report = run_sweep(spec, store, workers=2, progress=None)
     assert (report.done, report.failed, report.skipped) == (6, 0, 0)
     ds = open_sweep(store).load()
     assert_same(ds, serial)
@@ -81,7 +79,7 @@ def test_killed_worker_loses_nothing(spec, serial, tmp_path):
 
         thread = threading.Thread(target=killer)
         thread.start()
-        report = run_sweep(spec, store, client=client, progress=False)
+        report = run_sweep(spec, store, client=client, progress=None)
         thread.join()
     assert report.done == 6
     assert_same(open_sweep(store).load(), serial)
@@ -111,7 +109,7 @@ def test_interrupted_client_resumes(spec, serial, tmp_path):
     before = open_sweep(store).load()
     kept = before["status"].values == STATUS_DONE
     assert 2 <= kept.sum() < 6
-    report = run_sweep(spec, store, resume=True, serial=True, progress=False)
+    report = run_sweep(spec, store, resume=True, serial=True, progress=None)
     assert report.skipped == kept.sum() and report.done == 6 - kept.sum()
     after = open_sweep(store).load()
     assert_same(after, serial)
@@ -123,7 +121,7 @@ def test_failing_case_is_recorded(tmp_path):
     # An impossible crack level in one case: that case is stored with its error, the others run.
     spec = SweepSpec.model_validate({**SWEEP, "axes": {"stage": [1], "crack_percent": [30, 150]}})
     store = tmp_path / "fail.zarr"
-    report = run_sweep(spec, store, serial=True, progress=False)
+    report = run_sweep(spec, store, serial=True, progress=None)
     assert (report.done, report.failed) == (1, 1)
     ds = open_sweep(store).load()
     bad = ds.sel(crack_percent=150).squeeze()
@@ -156,7 +154,7 @@ def test_remote_scheduler_and_workers(spec, serial, tmp_path):
         with Client(address, timeout=60) as client:
             client.wait_for_workers(2, timeout=60)
         store = tmp_path / "remote.zarr"
-        report = run_sweep(spec, store, scheduler=address, progress=False)
+        report = run_sweep(spec, store, scheduler=address, progress=None)
         assert report.done == 6
         assert_same(open_sweep(store).load(), serial)
     finally:

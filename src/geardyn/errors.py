@@ -8,7 +8,15 @@ from __future__ import annotations
 
 
 class GeardynError(Exception):
-    """Base class of every error geardyn raises on purpose."""
+    """Base class of every error geardyn raises on purpose.
+
+    ``parameter`` names the library parameter at fault (e.g. ``"RootCrack.level"``), when there is
+    one, so that a front end can name its own spelling of it (the CLI names the flag).
+    """
+
+    def __init__(self, message: str = "", parameter: str | None = None):
+        super().__init__(message)
+        self.parameter = parameter
 
 
 class GeometryError(GeardynError, ValueError):
@@ -30,7 +38,7 @@ class SolverError(GeardynError, RuntimeError):
     """
 
     def __init__(self, message: str, time: float | None = None, dof: int | None = None):
-        super().__init__(message)
+        super().__init__(message, parameter=None)
         self.time = time
         self.dof = dof
 

@@ -491,19 +491,23 @@ class StageGeometry:
     stagger: float = 0.0
 
     def __post_init__(self):
-        if self.kind not in ("spur", "helical", "herringbone"):
-            raise GeometryError(f"kind = {self.kind!r}: allowed spur, helical, herringbone")
-        if self.kind == "spur" and self.pinion.helix_angle != 0:
-            raise GeometryError("a spur stage needs helix angle 0")
-        if self.kind != "spur" and self.pinion.helix_angle == 0:
-            raise GeometryError(f"a {self.kind} stage needs a helix angle > 0")
-        if self.kind != "herringbone" and self.relief_groove_width != 0:
-            raise GeometryError("a relief groove exists only on herringbone stages")
-        if self.half_face_width <= 0:
-            raise GeometryError(
-                f"relief groove width {self.relief_groove_width * 1e3:g} mm leaves no toothed width "
-                f"of the total {self.total_face_width * 1e3:g} mm"
-            )
+        helix = np.rad2deg(self.pinion.helix_angle)
+        rules = [
+            (self.kind in ("spur", "helical", "herringbone"), "kind",
+             f"kind = {self.kind!r}: allowed spur, helical, herringbone"),
+            (self.kind != "spur" or helix == 0, "helix_angle",
+             f"helix angle {helix:g} deg: a spur stage needs 0"),
+            (self.kind == "spur" or helix > 0, "helix_angle",
+             f"helix angle 0: a {self.kind} stage needs a helix angle > 0 (up to 45 deg)"),
+            (self.kind == "herringbone" or self.relief_groove_width == 0, "relief_groove_width",
+             f"relief groove width {self.relief_groove_width * 1e3:g} mm: only herringbone stages have a groove"),
+            (self.kind == "herringbone" or self.stagger == 0, "stagger",
+             f"stagger {self.stagger * 1e3:g} mm: only herringbone stages have a stagger"),
+        ]
+        for ok, name, message in rules:
+            if not ok:
+                raise GeometryError(message, parameter=f"StageGeometry.{name}")
+        self.half_width(self.kind, self.total_face_width, self.relief_groove_width)
         for which, gear, radius in (("pinion", self.pinion, self.relief_groove_radius_pinion),
                                     ("gear", self.gear, self.relief_groove_radius_gear)):
             if radius is not None and not (gear.bore_radius < radius < gear.root_radius):
@@ -512,12 +516,26 @@ class StageGeometry:
                     f"({gear.bore_radius * 1e3:.3f} mm) and the root radius ({gear.root_radius * 1e3:.3f} mm)"
                 )
 
+    @staticmethod
+    def half_width(kind: StageKind, total_face_width: float, relief_groove_width: float = 0.0) -> float:
+        """Toothed width of one mesh [m]: ``(B - L_t) / 2`` for herringbone, ``B`` otherwise.
+
+        Raises
+        ------
+        GeometryError
+            The groove leaves no toothed width.
+        """
+        width = (total_face_width - relief_groove_width) / 2 if kind == "herringbone" else total_face_width
+        if not width > 0:
+            raise GeometryError(f"relief groove width {relief_groove_width * 1e3:g} mm: must be below the total face "
+                                f"width {total_face_width * 1e3:g} mm (it leaves no toothed width)",
+                                parameter="StageGeometry.relief_groove_width")
+        return width
+
     @cached_property
     def half_face_width(self) -> float:
         """Toothed width of one mesh: ``(B - L_t) / 2`` for herringbone, ``B`` otherwise [m]."""
-        if self.kind == "herringbone":
-            return (self.total_face_width - self.relief_groove_width) / 2
-        return self.total_face_width
+        return self.half_width(self.kind, self.total_face_width, self.relief_groove_width)
 
     @cached_property
     def halves(self) -> int:

@@ -1,20 +1,259 @@
-"""Result objects of analyses: they summarise, plot and save themselves."""
+"""Every result geardyn returns: frozen dataclasses with documented fields and units.
+
+They share one protocol: ``to_dict()`` gives a JSON-ready summary with units in the key names (the
+CLI's JSON), and ``save(path)`` writes it, as JSON (``.json``) or, for results with arrays, as NetCDF
+(``.nc``) through ``to_xarray()``. Plots come from :mod:`geardyn.plotting`; the ``plot*`` methods
+here return the matplotlib ``Figure``.
+
+This module holds data, not physics: it imports the physics modules only for type checking, so
+the physics modules can return these objects.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import dataclasses
+import json
+from dataclasses import dataclass
 from functools import cached_property
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from geardyn.analysis.spectra import amplitude_spectrum, largest_peaks
-from geardyn.dynamics.assembly import DynamicModel
+from geardyn.errors import GeardynError
 
-__all__ = ["SimulationResult"]
+if TYPE_CHECKING:  # pragma: no cover
+    from geardyn.dynamics.model import DynamicModel
+    from geardyn.geometry import StageGeometry
+
+__all__ = [
+    "Result",
+    "Row",
+    "MeshStiffness",
+    "TimeResponse",
+    "SimulationResult",
+    "FECheckResult",
+    "GrooveWidthRow",
+    "ISOComparison",
+    "FaultReductions",
+    "FaultTableRow",
+]
+
+
+class Result:
+    """The result protocol: ``to_dict()`` and ``save(path)``."""
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (SI values, units in the key names)."""
+        raise NotImplementedError
+
+    def save(self, path) -> Path:
+        """Write the result atomically: ``.json`` (``to_dict()``) or ``.nc`` (``to_xarray()``, if any)."""
+        from geardyn.io.results import json_default, write_atomic, write_netcdf
+
+        path = Path(path)
+        if path.suffix == ".json":
+            return write_atomic(path, lambda p: p.write_text(json.dumps(self.to_dict(), indent=1,
+                                                                        default=json_default)))
+        if path.suffix == ".nc" and hasattr(self, "to_xarray"):
+            return write_netcdf(self.to_xarray(), path)
+        raise GeardynError(f"{path}: {type(self).__name__} saves as .json"
+                           + (" or .nc" if hasattr(self, "to_xarray") else ""), parameter="path")
+
+
+class Row(Result):
+    """A flat result (one table row): ``to_dict()`` is its fields."""
+
+    def to_dict(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+# --- stiffness -------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class MeshStiffness(Result):
+    """Normal time-varying mesh stiffness of one stage (both halves for herringbone).
+
+    Attributes
+    ----------
+    angle : ndarray, shape (P,)
+        Pinion angle [rad].
+    time : ndarray, shape (P,)
+        Time at the operating pinion speed [s].
+    k_left, k_right : ndarray, shape (P,)
+        Normal mesh stiffness ``K_t / cos^2(beta_b)`` of the left and right half [N/m]; for spur and
+        helical stages the single mesh is ``k_left`` and ``k_right`` is zero.
+    pairs_in_contact : ndarray of int, shape (P,)
+        Tooth pairs in contact in the left half.
+    mesh_period : float  [s]
+    stage : StageGeometry
+    slices : int
+        Slices per half along the face width.
+    positions : int
+        Positions per mesh period.
+    hertz : str
+        Hertzian contact model (``"linear"`` or ``"nonlinear"``).
+    damage : tuple of str
+        Descriptions of the damaged teeth.
+    stage_name : str
+    stage_index : int or None
+        1-based stage number in its train.
+    """
+
+    angle: np.ndarray
+    time: np.ndarray
+    k_left: np.ndarray
+    k_right: np.ndarray
+    pairs_in_contact: np.ndarray
+    mesh_period: float
+    stage: StageGeometry
+    slices: int = 0
+    positions: int = 0
+    hertz: str = "linear"
+    damage: tuple[str, ...] = ()
+    stage_name: str = ""
+    stage_index: int | None = None
+
+    @cached_property
+    def total(self) -> np.ndarray:
+        """Stage mesh stiffness ``k_left + k_right`` [N/m]."""
+        return self.k_left + self.k_right
+
+    @property
+    def mean(self) -> float:
+        """Mean stage stiffness [N/m]."""
+        return float(np.mean(self.total))
+
+    @property
+    def min(self) -> float:
+        """[N/m]"""
+        return float(np.min(self.total))
+
+    @property
+    def max(self) -> float:
+        """[N/m]"""
+        return float(np.max(self.total))
+
+    @property
+    def fluctuation_percent(self) -> float:
+        """``(max - min) / mean * 100`` [%]."""
+        return (self.max - self.min) / self.mean * 100
+
+    @property
+    def mesh_frequency(self) -> float:
+        """[Hz]"""
+        return 1.0 / self.mesh_period
+
+    def summary(self) -> dict:
+        """Scalar summary with unit-suffixed keys (the CLI's JSON)."""
+        pair = self.stage.pair
+        return {
+            "stage": self.stage_name,
+            "kind": self.stage.kind,
+            "mean_N_per_m": self.mean,
+            "min_N_per_m": self.min,
+            "max_N_per_m": self.max,
+            "fluctuation_percent": self.fluctuation_percent,
+            "eps_alpha": pair.contact_ratio_transverse,
+            "eps_beta": pair.contact_ratio_overlap,
+            "eps_gamma": pair.contact_ratio_total,
+            "mesh_frequency_Hz": self.mesh_frequency,
+            "mesh_period_s": self.mesh_period,
+            "slices": self.slices,
+            "positions_per_mesh_period": self.positions,
+            "hertz": self.hertz,
+        }
+
+    to_dict = summary
+
+    def to_dataframe(self):
+        """``pandas.DataFrame`` with the CLI's CSV columns (SI units in the names).
+
+        >>> import geardyn
+        >>> k = geardyn.Train.from_case("paper").stage(1).mesh_stiffness(slices=8, positions=16)
+        >>> list(k.to_dataframe().columns)[:3]
+        ['t_s', 'angle_rad', 'k_N_per_m']
+        """
+        import pandas as pd
+
+        return pd.DataFrame({
+            "t_s": self.time,
+            "angle_rad": self.angle,
+            "k_N_per_m": self.total,
+            "k_left_N_per_m": self.k_left,
+            "k_right_N_per_m": self.k_right,
+            "pairs_in_contact": self.pairs_in_contact,
+        })
+
+    def to_xarray(self):
+        """:class:`xarray.Dataset` over ``angle`` with the stiffness of each half and the pairs in contact."""
+        import xarray as xr
+
+        return xr.Dataset(
+            {"k": ("angle", self.total, {"units": "N/m", "long_name": "normal mesh stiffness of the stage"}),
+             "k_left": ("angle", self.k_left, {"units": "N/m"}),
+             "k_right": ("angle", self.k_right, {"units": "N/m"}),
+             "pairs_in_contact": ("angle", self.pairs_in_contact, {"units": "1"})},
+            coords={"angle": ("angle", self.angle, {"units": "rad", "long_name": "pinion angle"}),
+                    "time": ("angle", self.time, {"units": "s"})},
+            attrs={"stage": self.stage_name, "kind": self.stage.kind, "slices": self.slices,
+                   "positions_per_mesh_period": self.positions, "hertz": self.hertz,
+                   "damage": "; ".join(self.damage)})
+
+    def to_netcdf(self, path) -> Path:
+        """Write :meth:`to_xarray` to NetCDF atomically."""
+        return self.save(Path(path).with_suffix(".nc"))
+
+    def plot(self, ax=None, periods: float | None = 2.0, shade_zones: bool = True, label=None, **kwargs):
+        """The TVMS against time (:func:`geardyn.plotting.plot_mesh_stiffness`); returns the Figure."""
+        from geardyn.plotting import plot_mesh_stiffness
+
+        return plot_mesh_stiffness(self, ax=ax, periods=periods, shade_zones=shade_zones, label=label, **kwargs)
+
+
+# --- dynamics --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class TimeResponse(Result):
+    """Raw output of a time integration.
+
+    Attributes
+    ----------
+    time : ndarray, shape (S,)  [s]
+    q : ndarray, shape (S, n)
+        Generalised displacements [m, rad].
+    delta : ndarray, shape (S, meshes)
+        Dynamic transmission error of each half mesh [m].
+    force : ndarray, shape (S, meshes)
+        Dynamic mesh force [N].
+    state : ndarray, shape (2 n,) or (2 r,)
+        Final state (physical, or modal for the reduced model).
+    method : str
+    dt : float or None
+        Fixed step [s] (``None`` for adaptive methods).
+    steps : int
+        Steps taken (or right-hand-side calls for SciPy).
+    wall_time_s : float  [s]
+    modes_kept : int or None
+        Retained modes of the reduced model.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    delta: np.ndarray
+    force: np.ndarray
+    state: np.ndarray
+    method: str
+    dt: float | None
+    steps: int
+    wall_time_s: float
+    modes_kept: int | None = None
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "dt_s": self.dt, "steps": self.steps, "wall_time_s": self.wall_time_s,
+                "samples": int(self.time.size), "modes_kept": self.modes_kept}
 
 
 @dataclass(frozen=True)
-class SimulationResult:
+class SimulationResult(Result):
     """Time response of a train.
 
     Attributes
@@ -28,7 +267,17 @@ class SimulationResult:
     force : ndarray, shape (S, meshes)
         Dynamic mesh force of each half mesh [N].
     sample_rate : float  [Hz]
-    info : dict
+    method : str
+        Integrator.
+    dt : float or None
+        Fixed step [s].
+    steps : int
+    wall_time_s : float  [s]
+    case_title : str
+    case_json : str
+        The whole case as JSON (provenance).
+    transient : float
+        Discarded start-up time [s].
     """
 
     model: DynamicModel
@@ -37,7 +286,13 @@ class SimulationResult:
     delta: np.ndarray
     force: np.ndarray
     sample_rate: float
-    info: dict = field(default_factory=dict)
+    method: str = ""
+    dt: float | None = None
+    steps: int = 0
+    wall_time_s: float = 0.0
+    case_title: str = ""
+    case_json: str = ""
+    transient: float = 0.0
 
     def dof(self, name: str) -> np.ndarray:
         """Time series of one DOF by name, e.g. ``"stage2.gear.L.y"`` [m or rad]."""
@@ -45,9 +300,11 @@ class SimulationResult:
 
     @cached_property
     def stages(self) -> list[int]:
+        """1-based stage numbers."""
         return sorted({m.stage for m in self.model.meshes})
 
     def stage_meshes(self, stage: int) -> list[int]:
+        """Indices of a stage's (half) meshes."""
         return [i for i, m in enumerate(self.model.meshes) if m.stage == stage]
 
     def stage_dte(self, stage: int) -> np.ndarray:
@@ -61,6 +318,8 @@ class SimulationResult:
         -------
         (frequency [Hz], amplitude [signal unit])
         """
+        from geardyn.analysis.spectra import amplitude_spectrum
+
         if isinstance(signal, str):
             x = self.stage_dte(stage) if signal == "dte" else self.dof(signal)
         else:
@@ -69,6 +328,8 @@ class SimulationResult:
 
     def stage_summary(self, stage: int) -> dict:
         """Per-stage figures of the CLI's JSON (micrometres where the key says ``_um``)."""
+        from geardyn.analysis.spectra import largest_peaks
+
         meshes = self.stage_meshes(stage)
         dte = self.stage_dte(stage)
         f, a = self.spectrum("dte", stage)
@@ -102,10 +363,12 @@ class SimulationResult:
             "duration_s": float(self.time[-1] - self.time[0] + 1 / self.sample_rate),
             "sample_rate_Hz": self.sample_rate,
             "dof": self.model.n_dof,
-            "method": self.info.get("method"),
-            "steps": self.info.get("steps"),
-            "wall_time_s": self.info.get("wall_time_s"),
+            "method": self.method,
+            "steps": self.steps,
+            "wall_time_s": self.wall_time_s,
         }
+
+    to_dict = summary
 
     def to_dataset(self):
         """:class:`xarray.Dataset` with dims ``time``, ``dof`` and ``mesh``; attributes carry the case."""
@@ -121,12 +384,14 @@ class SimulationResult:
                 "mesh_force": (("time", "mesh"), self.force, {"units": "N", "long_name": "dynamic mesh force"}),
             },
             coords={"time": ("time", self.time, {"units": "s"}), "dof": self.model.dof_names, "mesh": mesh_names},
-            attrs={"geardyn_version": __version__, "case": str(self.info.get("case", "")),
-                   "case_json": str(self.info.get("case_json", "")),
-                   "method": str(self.info.get("method", "")), "sample_rate_Hz": self.sample_rate,
-                   "transient_s": float(self.info.get("transient_s", 0.0))},
+            attrs={"geardyn_version": __version__, "case": self.case_title,
+                   "case_json": self.case_json,
+                   "method": self.method, "sample_rate_Hz": self.sample_rate,
+                   "transient_s": float(self.transient)},
         )
         return ds
+
+    to_xarray = to_dataset
 
     def to_netcdf(self, path) -> None:
         """Write :meth:`to_dataset` to NetCDF atomically."""
@@ -134,26 +399,140 @@ class SimulationResult:
 
         write_netcdf(self.to_dataset(), path)
 
-    def plot(self, stage: int | None = None, f_max: float | None = None):
-        """Time response (DTE of each stage) and its spectrum; returns the matplotlib figure."""
-        import matplotlib.pyplot as plt
+    def to_dataframe(self, stage: int | None = None):
+        """``pandas.DataFrame`` of the DTE and mesh force of every half mesh against ``t_s``."""
+        import pandas as pd
 
-        stages = self.stages if stage is None else [stage]
-        fig, axes = plt.subplots(len(stages), 2, figsize=(11, 3.2 * len(stages)), squeeze=False)
-        for row, k in zip(axes, stages):
-            dte = self.stage_dte(k) * 1e6
-            row[0].plot(self.time, dte, lw=0.6)
-            row[0].set_xlabel("time [s]")
-            row[0].set_ylabel("DTE [um]")
-            fm = self.model.meshes[self.stage_meshes(k)[0]].mesh_frequency
-            row[0].set_title(f"stage {k}: dynamic transmission error")
-            f, a = self.spectrum("dte", k)
-            row[1].plot(f, a * 1e6, lw=0.6)
-            for h in (1, 2, 3):
-                row[1].axvline(h * fm, color="C3", lw=0.5, ls=":")
-            row[1].set_xlim(0, f_max or 3.5 * fm)
-            row[1].set_xlabel("frequency [Hz]")
-            row[1].set_ylabel("amplitude [um]")
-            row[1].set_title(f"stage {k}: spectrum (dotted: mesh harmonics)")
-        fig.tight_layout()
-        return fig
+        cols = {"t_s": self.time}
+        for i, m in enumerate(self.model.meshes):
+            if stage is None or m.stage == stage:
+                cols[f"dte_{m.name}_m"] = self.delta[:, i]
+                cols[f"force_{m.name}_N"] = self.force[:, i]
+        return pd.DataFrame(cols)
+
+    def plot(self, stage: int | None = None, f_max: float | None = None, window: float | None = None):
+        """DTE and spectrum of each stage (:func:`geardyn.plotting.plot_simulation`); returns the Figure."""
+        from geardyn.plotting import plot_simulation
+
+        return plot_simulation(self, stage=stage, f_max=f_max, window=window)
+
+
+# --- finite-element check --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FECheckResult(Result):
+    """Analytical against finite-element mesh stiffness of one transverse slice (:func:`geardyn.fe.check.fe_check`).
+
+    Stiffness values are per slice of ``face_width_mm`` [N/m]; compliances per unit face width
+    [m^2/N]; ``error_*_percent`` is ``(analytical - FE) / FE * 100``. The ``cracked_*`` and
+    ``reduction_*`` fields are ``None`` without a crack; a reduction is the largest relative drop
+    over the mesh period [%].
+    """
+
+    analytical_mean_N_per_m: float
+    fe_mean_N_per_m: float
+    analytical_min_N_per_m: float
+    fe_min_N_per_m: float
+    error_mean_percent: float
+    error_min_percent: float
+    mesh_size_mm: float
+    elements: int
+    positions: int
+    face_width_mm: float
+    contact_positions_mm: list
+    compliance_analytical_m2_per_N: dict
+    compliance_fe_m2_per_N: dict
+    stiffness_analytical_N_per_m: list
+    stiffness_fe_N_per_m: list
+    wall_time_s: float
+    crack_percent: float | None = None
+    cracked_analytical_min_N_per_m: float | None = None
+    cracked_fe_min_N_per_m: float | None = None
+    cracked_analytical_mean_N_per_m: float | None = None
+    cracked_fe_mean_N_per_m: float | None = None
+    reduction_analytical_percent: float | None = None
+    reduction_fe_percent: float | None = None
+    stiffness_cracked_analytical_N_per_m: list | None = None
+    stiffness_cracked_fe_N_per_m: list | None = None
+
+    def to_dict(self) -> dict:
+        """Every field, curves included."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                if getattr(self, f.name) is not None}
+
+    def summary(self) -> dict:
+        """The scalar fields (the CLI's JSON)."""
+        return {k: v for k, v in self.to_dict().items() if not isinstance(v, (list, dict))}
+
+    def plot(self, stage_name: str = ""):
+        """Both curves (:func:`geardyn.plotting.plot_fe_check`); returns the Figure."""
+        from geardyn.plotting import plot_fe_check
+
+        return plot_fe_check(self, stage_name)
+
+
+# --- studies (the reference study's tables) --------------------------------------------------------
+@dataclass(frozen=True)
+class GrooveWidthRow(Row):
+    """One row of the relief-groove width study (Table 1 analog); ``seed_*`` are the reference
+    study's values, ``None`` where it has no row."""
+
+    groove_width_mm: float
+    mean_N_per_m: float
+    fluctuation_percent: float
+    seed_mean_N_per_m: float | None
+    seed_fluctuation_percent: float | None
+
+
+@dataclass(frozen=True)
+class ISOComparison(Row):
+    """ISO 6336-1 mean stiffness beside the potential-energy mean (:func:`~geardyn.reproduction.tables.iso_comparison`)."""
+
+    iso_c_gamma_alpha_N_per_mm_um: float
+    iso_mesh_stiffness_N_per_m: float
+    pe_per_unit_width_N_per_mm_um: float
+    pe_to_iso_ratio: float
+
+
+@dataclass(frozen=True)
+class FaultReductions(Row):
+    """Stiffness reductions of a faulty stage against the healthy one (:func:`~geardyn.reproduction.tables.fault_reductions`).
+
+    ``healthy_mean_N_per_m`` is over one mesh period, ``faulty_min_N_per_m`` over the faulty tooth's
+    engagement; reductions [%]; ``t1_s``, ``t2_s`` the reference study's instants [s];
+    ``coupling_case`` 1-4 or ``None``.
+    """
+
+    healthy_mean_N_per_m: float
+    faulty_min_N_per_m: float
+    reduction_percent_max: float
+    reduction_percent_mean: float
+    reduction_percent_t1: float
+    reduction_percent_t2: float | None
+    t1_s: float
+    t2_s: float | None
+    coupling_case: int | None
+
+
+@dataclass(frozen=True)
+class FaultTableRow(Row):
+    """One crack x pitting combination of the Table 3 analog (:func:`~geardyn.reproduction.tables.fault_table`).
+
+    Reductions and influence ratios [%]; ``seed_*`` are the reference study's values.
+    """
+
+    crack: str
+    crack_percent: float
+    pitting: str
+    instant: str
+    pitting_reduction_percent: float
+    crack_reduction_percent: float
+    coupled_reduction_percent: float
+    pitting_influence_percent: float | None
+    crack_influence_percent: float | None
+    coupled_reduction_max_percent: float
+    coupling_case: int | None
+    seed_pitting_reduction_percent: float
+    seed_crack_reduction_percent: float
+    seed_coupled_reduction_percent: float
+    seed_pitting_influence_percent: float
+    seed_crack_influence_percent: float

@@ -34,14 +34,13 @@ Sweep file::
 from __future__ import annotations
 
 import itertools
-import sys
 import time
 import tomllib
 import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Callable, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -147,8 +146,8 @@ def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
     from scipy.signal import butter, sosfiltfilt
 
     from geardyn.analysis.diagnose import diagnose
-    from geardyn.faults import RootCrack, ToothFault
-    from geardyn.io.case import halves_of, load_case
+    from geardyn.faults import RootCrack, ToothFault, halves_of
+    from geardyn.io.case import load_case
     from geardyn.train import Train
 
     with warnings.catch_warnings():
@@ -287,7 +286,8 @@ def _write_case(group, spec: SweepSpec, pos: tuple, result: dict):
 
 
 def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str | None = None,
-              resume: bool = False, progress: bool = True, client=None, serial: bool = False) -> SweepReport:
+              resume: bool = False, progress: Callable[[float], None] | None = None, client=None,
+              serial: bool = False) -> SweepReport:
     """Run every pending case of ``spec`` and store it in the Zarr ``store``.
 
     Parameters
@@ -300,6 +300,8 @@ def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str
         Address of a running scheduler (``tcp://host:port``) instead of a local cluster.
     resume : bool
         Continue an existing store: finished and failed cases are kept, the rest run.
+    progress : callable, optional
+        Called with the fraction of cases done, in ``[0, 1]``, after each case.
     client : distributed.Client, optional
         Use this client (tests).
     serial : bool
@@ -327,12 +329,8 @@ def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str
         else:
             report.done += 1
         report.case_times_s.append(result.get("wall_time_s", np.nan))
-        if progress:
-            finished = report.done + report.failed
-            elapsed = time.perf_counter() - t0
-            eta = elapsed / finished * (len(pending) - finished) if finished else float("nan")
-            print(f"\rsweep: {finished + report.skipped}/{len(cases)} cases ({report.failed} failed), "
-                  f"{elapsed:.0f} s, about {eta:.0f} s left   ", end="", file=sys.stderr, flush=True)
+        if progress is not None:
+            progress((report.done + report.failed + report.skipped) / len(cases))
 
     if serial:
         for i, c in pending:
@@ -363,8 +361,6 @@ def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str
                 own_client.close()
             if own_cluster is not None:
                 own_cluster.close()
-    if progress:
-        print(file=sys.stderr)
     report.wall_time_s = time.perf_counter() - t0
     return report
 

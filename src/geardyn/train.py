@@ -1,4 +1,7 @@
-"""The user-facing object layer: a gear train built from a case, its stages and their analyses.
+"""The user-facing object layer: a gear train, its stages and their analyses.
+
+A :class:`Train` is built from physics objects (geometry, materials, bodies, options), or from a
+case file with :meth:`Train.from_case`, the adapter from the file schema:
 
 >>> import geardyn
 >>> train = geardyn.Train.from_case("paper")
@@ -7,25 +10,28 @@
 >>> round(k.mean / 1e9, 2)   # normal mesh stiffness of both halves [10^9 N/m]
 0.8
 
-The functions underneath (``geardyn.geometry``, ``geardyn.stiffness``, ...) stay usable without
-these objects; the objects only compose them and cache what is expensive.
+The objects only compose the functions underneath (``geardyn.geometry``, ``geardyn.stiffness``,
+``geardyn.dynamics``), which stay usable without them, and cache what is expensive.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
-from geardyn.geometry import StageGeometry
-from geardyn.io.case import Case, dynamics_options, gear_body, gear_material, load_case, stage_faults, stage_geometry
-from geardyn.materials import Material
+from geardyn.dynamics.build import DynamicsOptions, GearBody, fault_table_periods, stage_input
+from geardyn.errors import GeardynError
 from geardyn.faults import ToothFault
-from geardyn.stiffness.mesh import MeshStiffness, PairModel, StiffnessOptions, ToothModel, stage_mesh_stiffness
+from geardyn.geometry import StageGeometry
+from geardyn.materials import STEEL, Material
+from geardyn.results import MeshStiffness, SimulationResult
+from geardyn.stiffness.tvms import PairModel, StiffnessOptions, ToothModel, stage_mesh_stiffness
 
-__all__ = ["Train", "Stage"]
+__all__ = ["Train", "Stage", "DYNAMICS_POSITIONS", "DYNAMICS_SLICES"]
 
 #: Positions per mesh period of the TVMS tables that drive the dynamics.
 DYNAMICS_POSITIONS = 128
@@ -33,34 +39,39 @@ DYNAMICS_POSITIONS = 128
 DYNAMICS_SLICES = 32
 
 
+@dataclass(eq=False)
 class Stage:
-    """One stage of a :class:`Train`: geometry, materials and operating point.
+    """One stage of a :class:`Train`: geometry, materials, bodies and operating point.
 
-    Attributes
+    Parameters
     ----------
     index : int
         1-based stage number.
     name : str
     geometry : StageGeometry
     pinion_material, gear_material : Material
-    faults : list of ToothFault
-        The case file's faults on this stage.
     pinion_speed : float
         Pinion speed [rad/s].
     pinion_torque : float
         Torque on the pinion [N m] (lossless train).
+    faults : list of ToothFault
+        The stage's standing faults (used when an analysis is given none).
+    pinion_body, gear_body : GearBody
+        Inertia overrides and supports of the two gears.
     """
 
-    def __init__(self, case: Case, index: int, pinion_speed: float, pinion_torque: float):
-        self.case = case
-        self.index = index
-        self.name = case.stage[index - 1].name
-        self.geometry: StageGeometry = stage_geometry(case, index - 1)
-        self.pinion_material: Material = gear_material(case, index - 1, "pinion")
-        self.gear_material: Material = gear_material(case, index - 1, "gear")
-        self.pinion_speed = pinion_speed
-        self.pinion_torque = pinion_torque
-        self.faults: list[ToothFault] = stage_faults(case, index - 1)
+    index: int
+    name: str
+    geometry: StageGeometry
+    pinion_material: Material = STEEL
+    gear_material: Material = STEEL
+    pinion_speed: float = 2 * np.pi * 30
+    pinion_torque: float = 0.0
+    faults: list[ToothFault] = field(default_factory=list)
+    pinion_body: GearBody = field(default_factory=GearBody)
+    gear_body: GearBody = field(default_factory=GearBody)
+
+    def __post_init__(self):
         self._pair_models: dict[int, PairModel] = {}
 
     def __repr__(self):
@@ -101,7 +112,7 @@ class Stage:
                        hertz: str = "linear", faults: Sequence[ToothFault] | None = None,
                        options: StiffnessOptions | None = None, pinion_angle=None) -> MeshStiffness:
         """Normal TVMS of this stage at its operating point (see
-        :func:`geardyn.stiffness.mesh.stage_mesh_stiffness`).
+        :func:`geardyn.stiffness.tvms.stage_mesh_stiffness`).
 
         Parameters
         ----------
@@ -113,7 +124,7 @@ class Stage:
             Mesh periods covered.
         hertz : {"linear", "nonlinear"}
         faults : sequence of ToothFault, optional
-            Tooth faults (crack, pits) on named teeth; default the case's faults (``stage.faults``);
+            Tooth faults (crack, pits) on named teeth; default the stage's faults (``stage.faults``);
             ``()`` for the healthy stage.
         options : StiffnessOptions, optional
             Overrides ``slices`` and ``hertz``.
@@ -127,112 +138,126 @@ class Stage:
             pinion_angle=pinion_angle, positions=positions, periods=periods,
             pinion_speed=self.pinion_speed, options=opts, faults=faults,
             stage_load=self.normal_load, pair_model=self.pair_model(opts.profile_nodes),
-            info={"stage_name": self.name, "stage_index": self.index},
+            stage_name=self.name, stage_index=self.index,
         )
 
+    def table_periods(self, faults: Sequence[ToothFault]) -> int:
+        """Mesh periods of this stage's TVMS table for the dynamics with ``faults`` (see
+        :func:`geardyn.dynamics.build.fault_table_periods`)."""
+        return fault_table_periods(self.geometry, faults)
 
     def dynamics_input(self, faults=None, positions: int = DYNAMICS_POSITIONS, slices: int = DYNAMICS_SLICES,
-                       options=None):
-        """:class:`~geardyn.dynamics.build.StageInput` of this stage (TVMS tables, bodies, friction).
-
-        The TVMS is tabulated over one mesh period when healthy and over one revolution of the
-        faulty gear otherwise (MODEL.md §10.7), so a single faulty tooth shows once per revolution.
-        """
-        from geardyn.dynamics.build import DynamicsOptions, StageInput, axial_sign, friction_table, pinion_rotation_sign
-        from geardyn.stiffness.mesh import half_mesh_stiffness, mesh_angles
-
+                       options: DynamicsOptions | None = None):
+        """:class:`~geardyn.dynamics.build.StageInput` of this stage (:func:`geardyn.dynamics.build.stage_input`)."""
         faults = self.faults if faults is None else list(faults)
-        options = options or DynamicsOptions()
-        periods = max([self.revolution_periods[f.member] for f in faults], default=1)
-        angles = mesh_angles(self.geometry.pinion.teeth, positions, periods)
-        k = self.mesh_stiffness(slices=slices, pinion_angle=angles, faults=faults)
-        tables = (k.k_left,) if self.geometry.halves == 1 else (k.k_left, k.k_right)
-        friction = None
-        if options.friction != "off":
-            from geardyn.faults import faults_for_stage
-
-            model = self.pair_model()
-            opts = StiffnessOptions(slices=slices)
-            damages = faults_for_stage(faults, self.geometry, slices,
-                                       {"pinion": model.pinion.profile, "gear": model.gear.profile})
-            mp, mg = self.pinion_material, self.gear_material
-            e_star = 1 / ((1 - mp.poisson_ratio**2) / mp.youngs_modulus + (1 - mg.poisson_ratio**2) / mg.youngs_modulus)
-            sign = pinion_rotation_sign(self.index)
-            friction = []
-            for half in range(self.geometry.halves):
-                res = half_mesh_stiffness(model, angles, opts, [d for d in damages if d.half == half],
-                                          phase=self.geometry.stagger if half == 1 else 0.0, return_slices=True)
-                friction.append(friction_table(self.geometry, res, self.pinion_speed,
-                                               self.normal_load / self.geometry.halves, sign, axial_sign(half),
-                                               options, e_star))
-            friction = tuple(friction)
-        return StageInput(
-            name=self.name, geometry=self.geometry, pinion_material=self.pinion_material,
-            gear_material=self.gear_material, pinion_speed=self.pinion_speed, pinion_torque=self.pinion_torque,
-            tvms=tables, table_period=2 * np.pi * periods / self.geometry.pinion.teeth,
-            pinion=gear_body(self.case, self.index - 1, "pinion"), gear=gear_body(self.case, self.index - 1, "gear"),
-            friction_tables=friction,
-        )
+        return stage_input(self.name, self.index, self.geometry, self.pinion_material, self.gear_material,
+                           self.pinion_speed, self.pinion_torque, self.pinion_body, self.gear_body,
+                           faults=faults, options=options or DynamicsOptions(), positions=positions, slices=slices,
+                           pair_model=self.pair_model())
 
 
 class Train:
-    """A multi-stage gear train built from a :class:`~geardyn.io.case.Case`.
+    """A multi-stage gear train.
 
-    Stage ``k + 1``'s pinion sits on the shaft of stage ``k``'s gear; speeds and torques follow
-    from the input ones through the tooth ratios (no losses).
+    Stage ``k + 1``'s pinion sits on the shaft of stage ``k``'s gear; the stages' speeds and
+    torques follow from the input ones through the tooth ratios (no losses).
+
+    Parameters
+    ----------
+    stages : sequence of Stage
+        Numbered 1, 2, ... in order.
+    options : DynamicsOptions, optional
+        Choices of the dynamic model.
+    title : str
+    case : geardyn.io.case.Case, optional
+        The case file it came from (provenance for saved results).
     """
 
-    def __init__(self, case: Case):
+    def __init__(self, stages: Sequence[Stage], options: DynamicsOptions | None = None, title: str = "",
+                 case=None):
+        if not stages:
+            raise GeardynError("a train needs at least one stage", parameter="stages")
+        self.stages: list[Stage] = list(stages)
+        self.options = options or DynamicsOptions()
+        self.title = title
         self.case = case
-        speed = case.operating.input_speed_rpm * 2 * np.pi / 60
-        torque = case.operating.input_torque_Nm
-        self.stages: list[Stage] = []
-        for i, spec in enumerate(case.stage, start=1):
-            self.stages.append(Stage(case, i, speed, torque))
-            ratio = spec.gear.teeth / spec.pinion.teeth
-            speed, torque = speed / ratio, torque * ratio
 
     @classmethod
-    def from_case(cls, case: Case | str | Path) -> "Train":
-        """Build from a validated case, a case-file path or a built-in case name."""
-        return cls(case if isinstance(case, Case) else load_case(case))
+    def from_geometry(cls, geometries: Sequence[StageGeometry], input_speed: float, input_torque: float,
+                      materials: Sequence[tuple[Material, Material]] | None = None,
+                      bodies: Sequence[tuple[GearBody, GearBody]] | None = None, names: Sequence[str] | None = None,
+                      options: DynamicsOptions | None = None, title: str = "") -> "Train":
+        """Build from stage geometries and the input speed [rad/s] and torque [N m] on the first pinion.
+
+        ``materials`` and ``bodies`` give ``(pinion, gear)`` per stage (default steel and
+        :class:`GearBody` defaults); ``names`` default to ``stage1``, ``stage2``, ...
+        """
+        stages = []
+        speed, torque = input_speed, input_torque
+        for i, geo in enumerate(geometries):
+            mp, mg = materials[i] if materials else (STEEL, STEEL)
+            bp, bg = bodies[i] if bodies else (GearBody(), GearBody())
+            stages.append(Stage(i + 1, names[i] if names else f"stage{i + 1}", geo, mp, mg, speed, torque,
+                                pinion_body=bp, gear_body=bg))
+            ratio = geo.gear.teeth / geo.pinion.teeth
+            speed, torque = speed / ratio, torque * ratio
+        return cls(stages, options, title)
+
+    @classmethod
+    def from_case(cls, case) -> "Train":
+        """Build from a validated :class:`~geardyn.io.case.Case`, a case-file path or a built-in case name."""
+        from geardyn.io.case import Case, load_case, train_parts
+
+        case = case if isinstance(case, Case) else load_case(case if isinstance(case, (str, Path)) else str(case))
+        parts = train_parts(case)
+        stages = [Stage(**p) for p in parts["stages"]]
+        return cls(stages, parts["options"], case.title, case)
+
+    @property
+    def input_speed(self) -> float:
+        """Speed of the first pinion [rad/s]."""
+        return self.stages[0].pinion_speed
 
     def stage(self, number: int) -> Stage:
         """Stage by 1-based number."""
         if not 1 <= number <= len(self.stages):
-            raise IndexError(f"stage {number} does not exist: the train has stages 1 to {len(self.stages)}")
+            raise GeardynError(f"stage {number} does not exist: the train has stages 1 to {len(self.stages)}",
+                               parameter="stage")
         return self.stages[number - 1]
 
     def __repr__(self):
-        return f"<Train '{self.case.title}': {len(self.stages)} stage(s)>"
+        return f"<Train '{self.title}': {len(self.stages)} stage(s)>"
 
-    def dynamics_options(self, **overrides):
-        """The case's :class:`~geardyn.dynamics.build.DynamicsOptions`, with keyword overrides."""
-        return dynamics_options(self.case, **overrides)
+    def dynamics_options(self, **overrides) -> DynamicsOptions:
+        """The train's :class:`~geardyn.dynamics.build.DynamicsOptions`, with keyword overrides."""
+        import dataclasses
 
-    def dynamic_model(self, faults: dict | None = None, options=None, positions: int = DYNAMICS_POSITIONS,
-                      slices: int = DYNAMICS_SLICES):
-        """Assemble the lumped-parameter model (48 DOF for the seed's two herringbone stages).
+        return dataclasses.replace(self.options, **overrides)
+
+    def dynamic_model(self, faults: dict | None = None, options: DynamicsOptions | None = None,
+                      positions: int = DYNAMICS_POSITIONS, slices: int = DYNAMICS_SLICES):
+        """Assemble the lumped-parameter model (48 DOF for the reference study's two herringbone stages).
 
         Parameters
         ----------
         faults : dict, optional
-            ``{stage number: [ToothFault, ...]}``; stages not named use the case's faults.
+            ``{stage number: [ToothFault, ...]}``; stages not named use their standing faults.
         options : DynamicsOptions, optional
-            Default the case's ``[dynamics]``.
+            Default the train's.
         positions, slices : int
             Resolution of the TVMS tables.
         """
         from geardyn.dynamics.build import build_model
 
-        options = options or self.dynamics_options()
+        options = options or self.options
         faults = faults or {}
         inputs = [st.dynamics_input(faults.get(st.index), positions, slices, options) for st in self.stages]
         return build_model(inputs, options)
 
     def simulate(self, duration: float = 1.0, transient: float = 0.3, sample_rate: float = 20000.0,
-                 faults: dict | None = None, options=None, method: str = "rk4", rtol: float = 1e-6,
-                 progress: bool = False, model=None, modes_below: float | None = None, **kwargs):
+                 faults: dict | None = None, options: DynamicsOptions | None = None, method: str = "rk4",
+                 rtol: float = 1e-6, progress: Callable[[float], None] | None = None, model=None,
+                 modes_below: float | None = None, **kwargs) -> SimulationResult:
         """Integrate the train's response and return a :class:`~geardyn.results.SimulationResult`.
 
         Parameters
@@ -242,35 +267,43 @@ class Train:
         transient : float
             Discarded start-up time [s].
         sample_rate : float
-            Output rate [Hz].
+            Output rate [Hz]; at least 2.5 times the highest mesh frequency.
         faults : dict, optional
             ``{stage number: [ToothFault, ...]}``.
         options : DynamicsOptions, optional
         method : {"rk4", "dopri54", "scipy-rk45", "scipy-dop853", "scipy-lsoda"}
         rtol : float
             For the adaptive methods.
-        progress : bool
-            Progress bar on stderr.
+        progress : callable, optional
+            Called with the simulated time [s] as the integration advances.
         model : DynamicModel, optional
             A model already assembled with :meth:`dynamic_model`.
         modes_below : float, optional
             Integrate the modally reduced model with this cut-off [Hz] instead (fixed-step RK4,
             :mod:`geardyn.dynamics.reduced`).
-        """
-        from geardyn.dynamics.integrators import integrate
-        from geardyn.results import SimulationResult
 
+        Raises
+        ------
+        GeardynError
+            A duration, transient, sample rate or cut-off out of range (the message names it).
+        SolverError
+            The integration diverged.
+        """
+        from geardyn.dynamics.integrators import check_run, integrate
+
+        max_fm = max(st.mesh_frequency for st in self.stages)
+        check_run(duration, transient, sample_rate, max_fm)
         model = model or self.dynamic_model(faults, options)
         if modes_below is not None:
             from geardyn.dynamics.reduced import integrate_reduced
 
-            out = integrate_reduced(model, duration, sample_rate, modes_below, transient=transient, **kwargs)
+            out = integrate_reduced(model, duration, sample_rate, modes_below, transient=transient,
+                                    progress=progress, **kwargs)
         else:
             out = integrate(model, duration, sample_rate, transient=transient, method=method, rtol=rtol,
-                            contact_loss=model.info["options"].contact_loss, progress=progress, **kwargs)
-        return SimulationResult(model=model, time=out["time"], q=out["q"], delta=out["delta"], force=out["force"],
-                                sample_rate=sample_rate, info={
-                                    "method": out["method"], "dt_s": out["dt"], "steps": out["steps"],
-                                    "wall_time_s": out["wall_time_s"], "case": self.case.title,
-                                    "case_json": self.case.model_dump_json(),
-                                    "transient_s": transient})
+                            contact_loss=model.options.contact_loss, progress=progress, **kwargs)
+        return SimulationResult(model=model, time=out.time, q=out.q, delta=out.delta, force=out.force,
+                                sample_rate=sample_rate, method=out.method, dt=out.dt, steps=out.steps,
+                                wall_time_s=out.wall_time_s, case_title=self.title,
+                                case_json=self.case.model_dump_json() if self.case is not None else "",
+                                transient=transient)

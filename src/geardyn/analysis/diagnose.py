@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from geardyn.analysis import indicators as ind
-from geardyn.analysis.integration import integrate_spectral, minimum_cutoff
+from geardyn.analysis.spectral_integration import integrate_spectral, minimum_cutoff
 from geardyn.analysis.spectra import amplitude_spectrum, mesh_harmonics, sideband_family
 from geardyn.analysis.tsa import time_synchronous_average
 

@@ -1,4 +1,4 @@
-"""Build a :class:`~geardyn.dynamics.assembly.DynamicModel` of a multi-stage train.
+"""Build a :class:`~geardyn.dynamics.model.DynamicModel` of a multi-stage train.
 
 Inputs are physics objects (geometry, materials, TVMS tables), never case files: the object layer
 (:class:`geardyn.Train`) translates a case into :class:`StageInput` and calls :func:`build_model`.
@@ -6,24 +6,40 @@ Inputs are physics objects (geometry, materials, TVMS tables), never case files:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
-from geardyn.dynamics.assembly import (
+from geardyn.dynamics.model import (
     Body,
     DynamicModel,
     Mesh,
     Spring,
     groove_coupling_stiffness,
     half_inertia,
+    line_of_action_frame,
     mesh_gradient,
 )
 from geardyn.dynamics.friction import mesh_kinematics, xu_friction_coefficient
+from geardyn.errors import GeardynError
+from geardyn.faults import ToothFault, faults_for_stage
 from geardyn.geometry import StageGeometry, slice_centres
 from geardyn.materials import Material
 
-__all__ = ["DynamicsOptions", "GearBody", "StageInput", "build_model", "fourier_tvms", "friction_table", "pinion_rotation_sign", "axial_sign"]
+__all__ = [
+    "DynamicsOptions",
+    "GearBody",
+    "StageInput",
+    "axial_sign",
+    "build_model",
+    "fault_table_periods",
+    "fourier_tvms",
+    "friction_table",
+    "pinion_rotation_sign",
+    "stage_input",
+]
 
 
 def pinion_rotation_sign(stage_number: int) -> int:
@@ -107,12 +123,18 @@ class DynamicsOptions:
     coupling_scale: float = 1.0
 
     def __post_init__(self):
-        if self.tvms not in ("table", "fourier"):
-            raise ValueError(f"tvms = {self.tvms!r}: allowed table, fourier")
-        if self.friction not in ("off", "xu", "constant"):
-            raise ValueError(f"friction = {self.friction!r}: allowed off, xu, constant")
+        choices = {"tvms": ("table", "fourier"), "friction": ("off", "xu", "constant"),
+                   "contact_point": ("pitch", "mid_path", "base")}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise GeardynError(f"{name} = {getattr(self, name)!r}: allowed {', '.join(allowed)}",
+                                   parameter=f"DynamicsOptions.{name}")
         if len(self.te_phases) not in (0, len(self.te_amplitudes)):
-            raise ValueError("te_phases must have one entry per te_amplitudes entry")
+            raise GeardynError("te_phases must have one entry per te_amplitudes entry",
+                               parameter="DynamicsOptions.te_phases")
+        if not all(np.isfinite(self.te_phases)) or not all(np.isfinite(self.te_amplitudes)):
+            raise GeardynError("the transmission-error amplitudes and phases must be finite",
+                               parameter="DynamicsOptions.te_phases")
 
 
 @dataclass(frozen=True)
@@ -281,9 +303,8 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
     for i in last_gear:
         torque[6 * i + 5] = -bodies[i].rotation_sign * t_in * ratio / len(last_gear)
         load_damping[6 * i + 5] = options.load_damping / len(last_gear)
-    return DynamicModel(tuple(bodies), tuple(meshes), tuple(springs), torque, load_damping,
-                        info={"options": options, "stages": [s.name for s in stages],
-                              "input_torque_Nm": t_in, "output_torque_Nm": t_in * ratio})
+    return DynamicModel(tuple(bodies), tuple(meshes), tuple(springs), torque, load_damping, options=options,
+                        stage_names=tuple(s.name for s in stages), input_torque=t_in, output_torque=t_in * ratio)
 
 
 def friction_table(stage: StageGeometry, half_result, pinion_speed: float, normal_load: float, pinion_sign: int,
@@ -330,11 +351,10 @@ def friction_table(stage: StageGeometry, half_result, pinion_speed: float, norma
         mu = xu_friction_coefficient(kin["SR"], p_h, options.viscosity_cP, options.roughness_um, kin["Ve"], R)
         mu = np.where(share > 0, np.nan_to_num(mu), 0.0)
     lam = np.sign(kin["V2"] - kin["V1"])
-    alpha = pair.working_pressure_angle
-    e_c, e_z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
-    t = np.sin(alpha) * e_c + pinion_sign * np.cos(alpha) * np.cross(e_z, e_c)
+    frame = line_of_action_frame(pair, pinion_sign)
+    t, e_c, e_z = frame.t, frame.e_c, frame.e_z
     tau = -pinion_sign * np.cross(t, e_z)
-    tangent_p = pair.pinion.base_radius * np.cross(t, e_z) * pinion_sign
+    tangent_p = frame.tangent_pinion
     y = slice_centres(pair.face_width, s.shape[2])
     z = axial_sign * (y - pair.face_width / 2)
     # contact points relative to the pinion centre, shape (P, K, N, 3)
@@ -345,3 +365,75 @@ def friction_table(stage: StageGeometry, half_result, pinion_speed: float, norma
     m_p = np.sum(weight * np.cross(r_p, tau), axis=(1, 2))
     m_g = np.sum(weight * np.cross(r_g, -tau), axis=(1, 2))
     return np.concatenate([force, m_p, -force, m_g], axis=1)
+
+
+def fault_table_periods(stage: StageGeometry, faults: Sequence[ToothFault]) -> int:
+    """Mesh periods a TVMS table must span so that every fault recurs at its own gear's revolution.
+
+    A fault on the pinion recurs every ``z_1`` mesh periods, one on the gear every ``z_2``: the
+    table spans their least common multiple (one mesh period when healthy). Faults on both gears
+    of a 25/60 stage need 300 periods; with 60, the pinion fault would recur at periods 0, 25, 50
+    and 60 instead of every 25.
+    """
+    teeth = {"pinion": stage.pinion.teeth, "gear": stage.gear.teeth}
+    return math.lcm(1, *{teeth[f.member] for f in faults})
+
+
+def stage_input(name: str, index: int, geometry: StageGeometry, pinion_material: Material, gear_material: Material,
+                pinion_speed: float, pinion_torque: float, pinion_body: GearBody, gear_body: GearBody,
+                faults: Sequence[ToothFault] = (), options: DynamicsOptions = DynamicsOptions(),
+                positions: int = 128, slices: int = 32, pair_model=None) -> "StageInput":
+    """Tabulate a stage for :func:`build_model`: its TVMS over the fault period, and its friction tables.
+
+    The TVMS of each half is tabulated over :func:`fault_table_periods` mesh periods (one when
+    healthy), so a single faulty tooth shows once per revolution of its gear (docs/theory.md §9).
+
+    Parameters
+    ----------
+    name : str
+    index : int
+        1-based stage number (sets the sense of rotation).
+    geometry : StageGeometry
+    pinion_material, gear_material : Material
+    pinion_speed : float  [rad/s]
+    pinion_torque : float  [N m]
+    pinion_body, gear_body : GearBody
+    faults : sequence of ToothFault
+    options : DynamicsOptions
+    positions : int
+        Table positions per mesh period.
+    slices : int
+        Slices per half.
+    pair_model : PairModel, optional
+        Pre-built pair (reused across calls).
+    """
+    from geardyn.stiffness.tvms import StiffnessOptions, half_mesh_stiffness, mesh_angles, stage_mesh_stiffness
+
+    periods = fault_table_periods(geometry, faults)
+    angles = mesh_angles(geometry.pinion.teeth, positions, periods)
+    normal_load = pinion_torque / (geometry.pinion.base_radius * np.cos(geometry.pair.base_helix_angle))
+    opts = StiffnessOptions(slices=slices)
+    k = stage_mesh_stiffness(geometry, pinion_material, gear_material, pinion_angle=angles,
+                             pinion_speed=pinion_speed, options=opts, faults=faults, stage_load=normal_load,
+                             pair_model=pair_model, stage_name=name, stage_index=index)
+    tables = (k.k_left,) if geometry.halves == 1 else (k.k_left, k.k_right)
+    friction = None
+    if options.friction != "off":
+        from geardyn.stiffness.tvms import PairModel, ToothModel
+
+        model = pair_model or PairModel.build(geometry.pair, ToothModel.build(geometry.pinion, pinion_material),
+                                              ToothModel.build(geometry.gear, gear_material))
+        damages = faults_for_stage(faults, geometry, slices, {"pinion": model.pinion.profile,
+                                                              "gear": model.gear.profile})
+        e_star = pinion_material.contact_modulus(gear_material)
+        friction = tuple(
+            friction_table(geometry, half_mesh_stiffness(model, angles, opts, [d for d in damages if d.half == half],
+                                                         phase=geometry.stagger if half == 1 else 0.0,
+                                                         return_slices=True),
+                           pinion_speed, normal_load / geometry.halves, pinion_rotation_sign(index),
+                           axial_sign(half), options, e_star)
+            for half in range(geometry.halves))
+    return StageInput(name=name, geometry=geometry, pinion_material=pinion_material, gear_material=gear_material,
+                      pinion_speed=pinion_speed, pinion_torque=pinion_torque, tvms=tables,
+                      table_period=2 * np.pi * periods / geometry.pinion.teeth, pinion=pinion_body, gear=gear_body,
+                      friction_tables=friction)

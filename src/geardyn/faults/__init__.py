@@ -13,6 +13,7 @@ from geardyn.faults.damage import (
     damaged_teeth,
     engagement_window,
     faults_for_stage,
+    halves_of,
     pit_engagement_angle,
     resolve_pits,
 )
@@ -30,6 +31,7 @@ __all__ = [
     "damaged_teeth",
     "engagement_window",
     "faults_for_stage",
+    "halves_of",
     "pit_engagement_angle",
     "pitting_layout",
     "resolve_pits",

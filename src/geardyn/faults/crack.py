@@ -62,7 +62,8 @@ class RootCrack:
 
     def __post_init__(self):
         if not 0.0 <= self.level <= 1.0:
-            raise FaultError(f"crack level = {self.level * 100:g} %: allowed 0 to 100 %")
+            raise FaultError(f"crack level = {self.level * 100:g} %: allowed 0 to 100 %",
+                             parameter="RootCrack.level")
         if not 0.0 < self.angle < np.pi / 2:
             raise FaultError(f"crack angle = {np.rad2deg(self.angle):g} deg: allowed between 0 and 90 deg")
         if self.width_profile not in ("uniform", "partial", "through"):

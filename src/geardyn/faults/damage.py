@@ -106,13 +106,25 @@ class ToothFault:
 
     def __post_init__(self):
         if self.member not in ("pinion", "gear"):
-            raise FaultError(f"faulty gear = {self.member!r}: allowed pinion, gear")
+            raise FaultError(f"faulty gear = {self.member!r}: allowed pinion, gear", parameter="ToothFault.member")
         if not self.halves or any(h not in (0, 1) for h in self.halves):
-            raise FaultError(f"halves = {self.halves}: allowed (0,), (1,) or (0, 1)")
+            raise FaultError(f"halves = {self.halves}: allowed (0,), (1,) or (0, 1)", parameter="ToothFault.halves")
         if not isinstance(self.pitting, str):
             object.__setattr__(self, "pitting", tuple(self.pitting))
 
-    def describe(self) -> str:
+    def check_on(self, stage: StageGeometry) -> None:
+        """Raise :class:`FaultError` unless the tooth exists and the halves exist on ``stage``."""
+        gear = getattr(stage, self.member)
+        if not 0 <= self.tooth < gear.teeth:
+            raise FaultError(f"{self.member} tooth {self.tooth} does not exist: the {self.member} has teeth "
+                             f"0 to {gear.teeth - 1}", parameter="ToothFault.tooth")
+        if stage.halves == 1 and tuple(self.halves) != (0,):
+            raise FaultError(f"a {stage.kind} stage has one mesh: a left or right half exists only on herringbone",
+                             parameter="ToothFault.halves")
+
+    def describe(self, kind: str = "herringbone") -> str:
+        """One line, e.g. ``"50 % root crack on pinion tooth 0 (left half)"``; the half is named on
+        herringbone stages only (``kind``)."""
         parts = []
         if self.crack is not None and self.crack.level > 0:
             parts.append(f"{self.crack.level * 100:g} % root crack")
@@ -120,8 +132,16 @@ class ToothFault:
             parts.append(f"{self.pitting} pitting")
         elif self.pitting:
             parts.append(f"{len(self.pitting)} pits")
+        text = f"{' + '.join(parts) or 'no damage'} on {self.member} tooth {self.tooth}"
+        if kind != "herringbone":
+            return text
         where = {(0,): "left half", (1,): "right half", (0, 1): "both halves"}.get(tuple(self.halves), "")
-        return f"{' + '.join(parts) or 'no damage'} on {self.member} tooth {self.tooth} ({where})"
+        return f"{text} ({where})"
+
+
+def halves_of(half: str | None) -> tuple[int, ...]:
+    """Half name -> half indices: ``left``/None -> (0,), ``right`` -> (1,), ``both`` -> (0, 1)."""
+    return {None: (0,), "left": (0,), "right": (1,), "both": (0, 1)}[half]
 
 
 def _profile_for(stage: StageGeometry, member: Member, profile: ToothProfile | None) -> ToothProfile:
@@ -168,12 +188,7 @@ def damaged_teeth(fault: ToothFault, stage: StageGeometry, slices: int,
         The tooth does not exist, a half is named on a stage with one mesh, or a pit leaves the
         flank or is deeper than the tooth.
     """
-    gear = getattr(stage, fault.member)
-    if not 0 <= fault.tooth < gear.teeth:
-        raise FaultError(f"{fault.member} tooth {fault.tooth} does not exist: the {fault.member} has teeth "
-                         f"0 to {gear.teeth - 1}")
-    if stage.halves == 1 and tuple(fault.halves) != (0,):
-        raise FaultError(f"a {stage.kind} stage has one mesh: a left or right half exists only on herringbone")
+    fault.check_on(stage)
     profile = _profile_for(stage, fault.member, profile)
     pits = resolve_pits(fault, stage, profile)
     b = stage.half_face_width
@@ -190,7 +205,7 @@ def damaged_teeth(fault: ToothFault, stage: StageGeometry, slices: int,
     bands = pit_footprints(pits)
     if bands is None and np.array_equal(h_loaded, np.broadcast_to(profile.half_thickness, h_loaded.shape)):
         return []                                      # a fault of zero size changes nothing
-    return [DamagedTooth(fault.member, fault.tooth, half, h_loaded, bands, fault.describe())
+    return [DamagedTooth(fault.member, fault.tooth, half, h_loaded, bands, fault.describe(stage.kind))
             for half in fault.halves]
 
 

@@ -16,8 +16,9 @@ import numpy as np
 from geardyn.fe.solve import build_tooth_fe
 from geardyn.geometry import GearGeometry, PairGeometry
 from geardyn.materials import Material
+from geardyn.results import FECheckResult
 from geardyn.stiffness.components import hertz_stiffness_linear, section_integrals
-from geardyn.stiffness.mesh import ToothModel
+from geardyn.stiffness.tvms import ToothModel
 
 __all__ = ["transverse_slice", "fe_check"]
 
@@ -45,7 +46,7 @@ def _tvms(c_pinion, c_gear, s_nodes, pair: PairGeometry, c_hertz, positions=400,
 
 
 def fe_check(pinion: GearGeometry, gear: GearGeometry, material: Material, face_width: float, positions: int = 9,
-             mesh_size: float = 0.1e-3, crack_level: float = 0.0) -> dict:
+             mesh_size: float = 0.1e-3, crack_level: float = 0.0) -> FECheckResult:
     """The Table 4 analog for one slice: analytical and FE mean and minimum mesh stiffness.
 
     Parameters
@@ -64,10 +65,22 @@ def fe_check(pinion: GearGeometry, gear: GearGeometry, material: Material, face_
 
     Returns
     -------
-    dict with the CLI's JSON keys (``analytical_mean_N_per_m``, ``fe_mean_N_per_m``, ...,
-    ``mesh_size_mm``, ``elements``) and the compliance tables.
+    FECheckResult
+
+    Raises
+    ------
+    GeardynError
+        ``positions`` below 3, or ``mesh_size`` not positive.
     """
+    from geardyn.errors import GeardynError
     from geardyn.faults import RootCrack
+
+    if positions < 3:
+        raise GeardynError(f"positions = {positions}: at least 3 contact positions", parameter="positions")
+    if not mesh_size > 0:
+        raise GeardynError(f"mesh size = {mesh_size} m: must be > 0", parameter="mesh_size")
+    if crack_level and not 0 < crack_level < 1:
+        raise GeardynError(f"crack level = {crack_level * 100:g} %: between 0 and 100 %", parameter="crack_level")
 
     t0 = time.perf_counter()
     pair = PairGeometry(pinion, gear, face_width)
@@ -112,4 +125,4 @@ def fe_check(pinion: GearGeometry, gear: GearGeometry, material: Material, face_
             "stiffness_cracked_analytical_N_per_m": k_ac.tolist(), "stiffness_cracked_fe_N_per_m": k_fc.tolist(),
         })
     out["wall_time_s"] = time.perf_counter() - t0
-    return out
+    return FECheckResult(**out)

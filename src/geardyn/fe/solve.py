@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from geardyn.errors import GeardynError
-from geardyn.fe.geometry import gear_outline
+from geardyn.fe.outline import gear_outline
 from geardyn.geometry import GearGeometry
 from geardyn.materials import Material
 

@@ -8,6 +8,7 @@ the field, the value and what is allowed. ``docs/case-files.md`` lists every key
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -16,10 +17,23 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from geardyn.dynamics.build import DynamicsOptions, GearBody
 from geardyn.errors import CaseError, GeardynError
-from geardyn.faults import Pit, RootCrack, ToothFault, damaged_teeth
+from geardyn.faults import Pit, RootCrack, ToothFault, damaged_teeth, halves_of
 from geardyn.geometry import GearGeometry, StageGeometry
 from geardyn.materials import Material
+
+
+def _default(cls, name: str, scale: float = 1.0):
+    """The default of field ``name`` of the physics dataclass ``cls``, times ``scale`` (unit change).
+
+    The schema takes every default from the physics objects, so a case file and a Python user get
+    the same model.
+    """
+    value = {f.name: f.default for f in dataclasses.fields(cls)}[name]
+    if isinstance(value, tuple):
+        return [v * scale for v in value]
+    return value if scale == 1.0 or value is None else value * scale
 
 __all__ = [
     "MaterialSpec",
@@ -33,9 +47,9 @@ __all__ = [
     "stage_geometry",
     "stage_faults",
     "gear_material",
-    "halves_of",
     "dynamics_options",
     "gear_body",
+    "train_parts",
 ]
 
 
@@ -46,9 +60,9 @@ class _Spec(BaseModel):
 class MaterialSpec(_Spec):
     """``[material]``: elastic constants and density."""
 
-    youngs_modulus_GPa: Annotated[float, Field(gt=0, le=1000)] = 206.0
-    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] = 0.3
-    density_kg_m3: Annotated[float, Field(gt=0, le=30000)] = 7850.0
+    youngs_modulus_GPa: Annotated[float, Field(gt=0, le=1000)] = _default(Material, "youngs_modulus", 1e-9)
+    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] = _default(Material, "poisson_ratio")
+    density_kg_m3: Annotated[float, Field(gt=0, le=30000)] = _default(Material, "density")
 
 
 class OperatingSpec(_Spec):
@@ -63,18 +77,18 @@ class GearSpec(_Spec):
 
     teeth: Annotated[int, Field(ge=5, le=1000)]
     bore_radius_mm: Annotated[float, Field(gt=0, le=5000)]
-    profile_shift: Annotated[float, Field(ge=-1.0, le=2.0)] = 0.0
-    addendum_coefficient: Annotated[float, Field(gt=0, le=2.0)] = 1.0
-    dedendum_coefficient: Annotated[float, Field(gt=0, le=2.5)] = 1.25
-    root_fillet_coefficient: Annotated[float, Field(ge=0, le=0.6)] = 0.38
+    profile_shift: Annotated[float, Field(ge=-1.0, le=2.0)] = _default(GearGeometry, "profile_shift")
+    addendum_coefficient: Annotated[float, Field(gt=0, le=2.0)] = _default(GearGeometry, "addendum_coefficient")
+    dedendum_coefficient: Annotated[float, Field(gt=0, le=2.5)] = _default(GearGeometry, "dedendum_coefficient")
+    root_fillet_coefficient: Annotated[float, Field(ge=0, le=0.6)] = _default(GearGeometry, "root_fillet_coefficient")
     relief_groove_radius_mm: Annotated[float | None, Field(gt=0, le=5000)] = None
     mass_kg: Annotated[float | None, Field(gt=0, le=1e5)] = None
     polar_inertia_kg_m2: Annotated[float | None, Field(gt=0, le=1e5)] = None
     diametral_inertia_kg_m2: Annotated[float | None, Field(gt=0, le=1e5)] = None
-    support_stiffness_N_per_m: Annotated[float, Field(gt=0, le=1e14)] = 1e9
-    support_damping_Ns_per_m: Annotated[float, Field(ge=0, le=1e9)] = 1e5
-    tilt_support_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = 1e7
-    tilt_support_damping_Nms_per_rad: Annotated[float, Field(ge=0, le=1e9)] = 1e2
+    support_stiffness_N_per_m: Annotated[float, Field(gt=0, le=1e14)] = _default(GearBody, "support_stiffness")
+    support_damping_Ns_per_m: Annotated[float, Field(ge=0, le=1e9)] = _default(GearBody, "support_damping")
+    tilt_support_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = _default(GearBody, "tilt_stiffness")
+    tilt_support_damping_Nms_per_rad: Annotated[float, Field(ge=0, le=1e9)] = _default(GearBody, "tilt_damping")
     material: MaterialSpec | None = None
 
 
@@ -136,48 +150,38 @@ class StageSpec(_Spec):
     gear: GearSpec
     fault: list[FaultSpec] = []
 
+    # The kind, helix, groove and stagger rules live in StageGeometry (parse_case applies them with
+    # the file's key names); only the presence of a `half` key is a rule of the file itself.
     @model_validator(mode="after")
-    def _kind_consistency(self):
-        if self.kind == "spur" and self.helix_angle_deg != 0:
-            raise ValueError(f"helix_angle_deg = {self.helix_angle_deg}: a spur stage needs 0")
-        if self.kind != "spur" and self.helix_angle_deg == 0:
-            raise ValueError(f"helix_angle_deg = 0: a {self.kind} stage needs a helix angle > 0 (up to 45)")
-        if self.kind != "herringbone" and self.relief_groove_width_mm != 0:
-            raise ValueError(
-                f"relief_groove_width_mm = {self.relief_groove_width_mm}: only herringbone stages have a groove")
-        if self.kind != "herringbone" and self.stagger_mm != 0:
-            raise ValueError(f"stagger_mm = {self.stagger_mm}: only herringbone stages have a stagger")
+    def _half_key(self):
         for i, f in enumerate(self.fault):
             if f.half is not None and self.kind != "herringbone":
                 raise ValueError(f"fault[{i}].half = {f.half!r}: a {self.kind} gear has no halves "
                                  "(only herringbone gears have a left and a right half)")
-        if self.relief_groove_width_mm >= self.face_width_mm:
-            raise ValueError(
-                f"relief_groove_width_mm = {self.relief_groove_width_mm}: must be below face_width_mm "
-                f"= {self.face_width_mm}")
         return self
 
 
 class DynamicsSpec(_Spec):
-    """``[dynamics]``: choices of the dynamic model (defaults ASSUMED where the seed is silent)."""
+    """``[dynamics]``: choices of the dynamic model (defaults: :class:`~geardyn.dynamics.build.DynamicsOptions`)."""
 
-    mesh_damping_ratio: Annotated[float, Field(ge=0, le=1)] = 0.07
-    coupling_damping_ratio: Annotated[float, Field(ge=0, le=1)] = 0.02
-    shaft_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = 2e5
-    shaft_damping_ratio: Annotated[float, Field(ge=0, le=1)] = 0.02
-    load_damping_Nms_per_rad: Annotated[float, Field(gt=0, le=1e6)] = 10.0
-    transmission_error_um: Annotated[list[Annotated[float, Field(ge=0, le=1000)]], Field(max_length=20)] = [5.0]
+    mesh_damping_ratio: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "mesh_damping_ratio")
+    coupling_damping_ratio: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "coupling_damping_ratio")
+    shaft_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = _default(DynamicsOptions, "shaft_stiffness")
+    shaft_damping_ratio: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "shaft_damping_ratio")
+    load_damping_Nms_per_rad: Annotated[float, Field(gt=0, le=1e6)] = _default(DynamicsOptions, "load_damping")
+    transmission_error_um: Annotated[list[Annotated[float, Field(ge=0, le=1000)]], Field(max_length=20)] = \
+        _default(DynamicsOptions, "te_amplitudes", 1e6)
     transmission_error_phase_deg: Annotated[list[float], Field(max_length=20)] | None = None
-    mean_transmission_error_um: Annotated[float, Field(ge=-1000, le=1000)] = 0.0
-    backlash_um: Annotated[float, Field(ge=0, le=1000)] = 0.0
-    contact_loss: bool = False
-    contact_point: Literal["pitch", "mid_path", "base"] = "pitch"
-    tvms: Literal["table", "fourier"] = "table"
-    fourier_order: Annotated[int, Field(ge=1, le=100000)] | None = None
-    friction: Literal["off", "xu", "constant"] = "off"
-    friction_coefficient: Annotated[float, Field(ge=0, le=1)] = 0.05
-    viscosity_cP: Annotated[float, Field(gt=0, le=10000)] = 30.0
-    roughness_um: Annotated[float, Field(ge=0, le=10)] = 0.5
+    mean_transmission_error_um: Annotated[float, Field(ge=-1000, le=1000)] = _default(DynamicsOptions, "te_mean", 1e6)
+    backlash_um: Annotated[float, Field(ge=0, le=1000)] = _default(DynamicsOptions, "backlash", 1e6)
+    contact_loss: bool = _default(DynamicsOptions, "contact_loss")
+    contact_point: Literal["pitch", "mid_path", "base"] = _default(DynamicsOptions, "contact_point")
+    tvms: Literal["table", "fourier"] = _default(DynamicsOptions, "tvms")
+    fourier_order: Annotated[int, Field(ge=1, le=100000)] | None = _default(DynamicsOptions, "fourier_order")
+    friction: Literal["off", "xu", "constant"] = _default(DynamicsOptions, "friction")
+    friction_coefficient: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "friction_coefficient")
+    viscosity_cP: Annotated[float, Field(gt=0, le=10000)] = _default(DynamicsOptions, "viscosity_cP")
+    roughness_um: Annotated[float, Field(ge=0, le=10)] = _default(DynamicsOptions, "roughness_um")
 
     @model_validator(mode="after")
     def _phases(self):
@@ -246,8 +250,22 @@ def parse_case(data: dict, source: str = "<case>") -> Case:
             for fault in stage_faults(case, i):
                 damaged_teeth(fault, geo, slices=4)
         except GeardynError as err:
-            raise CaseError(f"{source}: stage[{i}] ({case.stage[i].name}): {err}") from None
+            key = _CASE_KEYS.get(err.parameter or "")
+            where = f"stage[{i}].{key}" if key else f"stage[{i}]"
+            raise CaseError(f"{source}: {where} ({case.stage[i].name}): {err}") from None
     return case
+
+
+#: Physics parameter (:attr:`GeardynError.parameter`) -> its case-file key within a stage.
+_CASE_KEYS = {
+    "StageGeometry.helix_angle": "helix_angle_deg",
+    "StageGeometry.relief_groove_width": "relief_groove_width_mm",
+    "StageGeometry.stagger": "stagger_mm",
+    "StageGeometry.kind": "kind",
+    "ToothFault.halves": "fault.half",
+    "ToothFault.tooth": "fault.tooth",
+    "RootCrack.level": "fault.level_percent",
+}
 
 
 def builtin_cases() -> list[str]:
@@ -289,7 +307,7 @@ def gear_material(case: Case, stage_index: int, member: Literal["pinion", "gear"
 def stage_geometry(case: Case, stage_index: int) -> StageGeometry:
     """Build the SI :class:`~geardyn.geometry.StageGeometry` of stage ``stage_index`` (0-based)."""
     st = case.stage[stage_index]
-    half = (st.face_width_mm - st.relief_groove_width_mm) / 2 if st.kind == "herringbone" else st.face_width_mm
+    half = StageGeometry.half_width(st.kind, st.face_width_mm * 1e-3, st.relief_groove_width_mm * 1e-3) * 1e3
 
     def gear(spec: GearSpec) -> GearGeometry:
         return GearGeometry(
@@ -320,11 +338,6 @@ def stage_geometry(case: Case, stage_index: int) -> StageGeometry:
     )
 
 
-def halves_of(half: str | None) -> tuple[int, ...]:
-    """Case-file ``half`` -> half indices: ``left``/None -> (0,), ``right`` -> (1,), ``both`` -> (0, 1)."""
-    return {None: (0,), "left": (0,), "right": (1,), "both": (0, 1)}[half]
-
-
 def stage_faults(case: Case, stage_index: int) -> list[ToothFault]:
     """The SI :class:`~geardyn.faults.ToothFault` list of a stage's ``[[stage.fault]]`` entries.
 
@@ -350,8 +363,6 @@ def stage_faults(case: Case, stage_index: int) -> list[ToothFault]:
 
 def dynamics_options(case: Case, **overrides):
     """SI :class:`~geardyn.dynamics.build.DynamicsOptions` of the case's ``[dynamics]`` table."""
-    from geardyn.dynamics.build import DynamicsOptions
-
     d = case.dynamics
     phases = d.transmission_error_phase_deg or [0.0] * len(d.transmission_error_um)
     opts = dict(
@@ -369,8 +380,6 @@ def dynamics_options(case: Case, **overrides):
 
 def gear_body(case: Case, stage_index: int, member: Literal["pinion", "gear"]):
     """SI :class:`~geardyn.dynamics.build.GearBody` (inertia overrides, supports) of a gear."""
-    from geardyn.dynamics.build import GearBody
-
     g = getattr(case.stage[stage_index], member)
     return GearBody(
         mass=g.mass_kg, polar_inertia=g.polar_inertia_kg_m2, diametral_inertia=g.diametral_inertia_kg_m2,
@@ -378,3 +387,24 @@ def gear_body(case: Case, stage_index: int, member: Literal["pinion", "gear"]):
         tilt_stiffness=g.tilt_support_stiffness_Nm_per_rad, tilt_damping=g.tilt_support_damping_Nms_per_rad,
         groove_radius=None if g.relief_groove_radius_mm is None else g.relief_groove_radius_mm * 1e-3,
     )
+
+
+def train_parts(case: Case) -> dict:
+    """The physics objects of a case: ``{"stages": [Stage keyword arguments], "options": DynamicsOptions}``.
+
+    Speeds and torques follow from the input ones through the tooth ratios (lossless train); the
+    stage-``k + 1`` pinion sits on the stage-``k`` gear's shaft. :meth:`geardyn.Train.from_case`
+    builds the train from these.
+    """
+    speed = case.operating.input_speed_rpm * 2 * np.pi / 60
+    torque = case.operating.input_torque_Nm
+    stages = []
+    for i, spec in enumerate(case.stage):
+        stages.append(dict(
+            index=i + 1, name=spec.name, geometry=stage_geometry(case, i),
+            pinion_material=gear_material(case, i, "pinion"), gear_material=gear_material(case, i, "gear"),
+            pinion_speed=speed, pinion_torque=torque, faults=stage_faults(case, i),
+            pinion_body=gear_body(case, i, "pinion"), gear_body=gear_body(case, i, "gear")))
+        ratio = spec.gear.teeth / spec.pinion.teeth
+        speed, torque = speed / ratio, torque * ratio
+    return {"stages": stages, "options": dynamics_options(case)}

@@ -15,7 +15,7 @@ from geardyn.stiffness.components import (
     section_integrals,
     shear_compliance,
 )
-from geardyn.stiffness.mesh import (
+from geardyn.stiffness.tvms import (
     MeshStiffness,
     StiffnessOptions,
     PairModel,

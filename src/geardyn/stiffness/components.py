@@ -43,6 +43,7 @@ import numpy as np
 
 from geardyn.errors import GeardynWarning
 from geardyn.geometry import GearGeometry, ToothProfile
+from geardyn.materials import contact_modulus, shear_modulus
 
 __all__ = [
     "SAINSOT_COEFFICIENTS",
@@ -57,7 +58,6 @@ __all__ = [
     "fillet_foundation_compliance",
     "hertz_stiffness_linear",
     "hertz_stiffness_nonlinear",
-    "shear_modulus",
 ]
 
 #: Polynomial coefficients ``(A_i, B_i, C_i, D_i, E_i, F_i)`` of Sainsot et al. 2004, Table 1:
@@ -78,11 +78,6 @@ SAINSOT_VALIDITY: dict[str, tuple[float, float]] = {
     "P": (2.56, 13.47),
     "Q": (0.141, 0.62),
 }
-
-
-def shear_modulus(youngs_modulus: float, poisson_ratio: float) -> float:
-    """``G = E / (2 (1 + nu))`` [Pa]."""
-    return youngs_modulus / (2 * (1 + poisson_ratio))
 
 
 @dataclass(frozen=True)
@@ -322,9 +317,7 @@ def hertz_stiffness_linear(face_width, youngs_modulus_1, poisson_ratio_1, youngs
     youngs_modulus_2, poisson_ratio_2 : float, optional
         The mating gear's material (default: the same).
     """
-    E2 = youngs_modulus_1 if youngs_modulus_2 is None else youngs_modulus_2
-    nu2 = poisson_ratio_1 if poisson_ratio_2 is None else poisson_ratio_2
-    e_star = 1.0 / ((1 - poisson_ratio_1**2) / youngs_modulus_1 + (1 - nu2**2) / E2)
+    e_star = contact_modulus(youngs_modulus_1, poisson_ratio_1, youngs_modulus_2, poisson_ratio_2)
     return np.pi * np.asarray(face_width) * e_star / 2
 
 

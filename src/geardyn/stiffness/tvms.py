@@ -43,6 +43,7 @@ from geardyn.geometry import (
     tooth_profile,
 )
 from geardyn.materials import Material
+from geardyn.results import MeshStiffness
 from geardyn.stiffness.components import (
     SectionIntegrals,
     cantilever_compliances,
@@ -373,133 +374,6 @@ def mesh_angles(pinion_teeth: int, positions: int, periods: float = 1.0) -> np.n
     return np.arange(n) * (2 * np.pi / pinion_teeth) / positions
 
 
-@dataclass(frozen=True)
-class MeshStiffness:
-    """Normal time-varying mesh stiffness of one stage (both halves for herringbone).
-
-    Attributes
-    ----------
-    angle : ndarray, shape (P,)
-        Pinion angle [rad].
-    time : ndarray, shape (P,)
-        Time at the operating pinion speed [s].
-    k_left, k_right : ndarray, shape (P,)
-        Normal mesh stiffness ``K_t / cos^2(beta_b)`` of the left and right half [N/m]; for spur and
-        helical stages the single mesh is ``k_left`` and ``k_right`` is zero.
-    pairs_in_contact : ndarray of int, shape (P,)
-        Tooth pairs in contact in the left half.
-    mesh_period : float  [s]
-    stage : StageGeometry
-    info : dict
-        Options and labels carried into reports.
-    """
-
-    angle: np.ndarray
-    time: np.ndarray
-    k_left: np.ndarray
-    k_right: np.ndarray
-    pairs_in_contact: np.ndarray
-    mesh_period: float
-    stage: StageGeometry
-    info: dict = field(default_factory=dict)
-
-    @cached_property
-    def total(self) -> np.ndarray:
-        """Stage mesh stiffness ``k_left + k_right`` [N/m]."""
-        return self.k_left + self.k_right
-
-    @property
-    def mean(self) -> float:
-        """Mean stage stiffness [N/m]."""
-        return float(np.mean(self.total))
-
-    @property
-    def min(self) -> float:
-        return float(np.min(self.total))
-
-    @property
-    def max(self) -> float:
-        return float(np.max(self.total))
-
-    @property
-    def fluctuation_percent(self) -> float:
-        """``(max - min) / mean * 100`` [%]."""
-        return (self.max - self.min) / self.mean * 100
-
-    @property
-    def mesh_frequency(self) -> float:
-        """[Hz]"""
-        return 1.0 / self.mesh_period
-
-    def summary(self) -> dict:
-        """Scalar summary with unit-suffixed keys (the CLI's JSON)."""
-        pair = self.stage.pair
-        return {
-            "stage": self.info.get("stage_name", ""),
-            "kind": self.stage.kind,
-            "mean_N_per_m": self.mean,
-            "min_N_per_m": self.min,
-            "max_N_per_m": self.max,
-            "fluctuation_percent": self.fluctuation_percent,
-            "eps_alpha": pair.contact_ratio_transverse,
-            "eps_beta": pair.contact_ratio_overlap,
-            "eps_gamma": pair.contact_ratio_total,
-            "mesh_frequency_Hz": self.mesh_frequency,
-            "mesh_period_s": self.mesh_period,
-            "slices": self.info.get("slices"),
-            "positions_per_mesh_period": self.info.get("positions"),
-            "hertz": self.info.get("hertz"),
-        }
-
-    def to_dataframe(self):
-        """``pandas.DataFrame`` with the CLI's CSV columns (SI units in the names)."""
-        import pandas as pd
-
-        return pd.DataFrame({
-            "t_s": self.time,
-            "angle_rad": self.angle,
-            "k_N_per_m": self.total,
-            "k_left_N_per_m": self.k_left,
-            "k_right_N_per_m": self.k_right,
-            "pairs_in_contact": self.pairs_in_contact,
-        })
-
-    def plot(self, ax=None, periods: float | None = 2.0, shade_zones: bool = True, label=None, **kwargs):
-        """Plot the stage TVMS against time, with the multi-pair contact zones shaded.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes, optional
-        periods : float or None
-            Mesh periods to show (repeating the periodic table); ``None`` shows the computed range.
-        shade_zones : bool
-            Shade the positions where more pairs are in contact than the minimum.
-        """
-        import matplotlib.pyplot as plt
-
-        if ax is None:
-            _, ax = plt.subplots(figsize=(7, 3.5))
-        t, k, pairs = self.time, self.total, self.pairs_in_contact
-        if periods is not None:
-            span = self.time[-1] - self.time[0] + (self.time[1] - self.time[0])
-            reps = int(np.ceil(periods * self.mesh_period / span))
-            t = np.concatenate([self.time + i * span for i in range(reps)])
-            k, pairs = np.tile(k, reps), np.tile(pairs, reps)
-            keep = t <= periods * self.mesh_period
-            t, k, pairs = t[keep], k[keep], pairs[keep]
-        ax.plot(t * 1e3, k / 1e9, label=label or self.info.get("stage_name"), **kwargs)
-        if shade_zones and pairs.size:
-            more = pairs > pairs.min()
-            ax.fill_between(t * 1e3, 0, 1, where=more, transform=ax.get_xaxis_transform(),
-                            color="0.85", step="mid", zorder=0,
-                            label=f"{pairs.min() + 1}+ pairs (left half)" if self.stage.kind != "spur"
-                            else "double contact")
-        ax.set_xlabel("time [ms]")
-        ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
-        ax.legend(loc="best", fontsize="small")
-        return ax
-
-
 def stage_mesh_stiffness(
     stage: StageGeometry,
     pinion_material: Material,
@@ -514,7 +388,8 @@ def stage_mesh_stiffness(
     damages: Sequence[DamagedTooth] = (),
     stage_load: float | None = None,
     pair_model: PairModel | None = None,
-    info: dict | None = None,
+    stage_name: str = "",
+    stage_index: int | None = None,
 ) -> MeshStiffness:
     """Normal TVMS of a spur, helical or herringbone stage (MODEL.md §5.3-§5.5).
 
@@ -539,7 +414,7 @@ def stage_mesh_stiffness(
         Normal mesh load of the whole stage [N], shared equally by the halves (nonlinear Hertz).
     pair_model : PairModel, optional
         Pre-built, tabulated pair (to reuse across calls).
-    info : dict, optional
+    stage_name, stage_index : str, int, optional
         Labels stored on the result.
 
     Returns
@@ -568,9 +443,6 @@ def stage_mesh_stiffness(
                                           normal_load=half_load, phase=phase))
     k_left = halves[0].transverse * normal_factor
     k_right = halves[1].transverse * normal_factor if stage.halves == 2 else np.zeros_like(k_left)
-    meta = {"slices": options.slices, "positions": positions, "hertz": options.hertz,
-            "damage": [d.description for d in all_damages]}
-    meta.update(info or {})
     return MeshStiffness(
         angle=pinion_angle,
         time=pinion_angle / pinion_speed,
@@ -579,5 +451,10 @@ def stage_mesh_stiffness(
         pairs_in_contact=halves[0].pairs_in_contact,
         mesh_period=pair.mesh_period(pinion_speed),
         stage=stage,
-        info=meta,
+        slices=options.slices,
+        positions=positions,
+        hertz=options.hertz,
+        damage=tuple(d.description for d in all_damages),
+        stage_name=stage_name,
+        stage_index=stage_index,
     )

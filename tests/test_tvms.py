@@ -7,7 +7,7 @@ import pytest
 
 from conftest import STEEL, spur_stage
 from geardyn.iso6336 import mesh_stiffness_c_gamma_alpha
-from geardyn.stiffness.mesh import StiffnessOptions, half_mesh_stiffness, mesh_angles, stage_mesh_stiffness
+from geardyn.stiffness.tvms import StiffnessOptions, half_mesh_stiffness, mesh_angles, stage_mesh_stiffness
 
 
 def transverse_mean_per_unit_width(k):

@@ -19,13 +19,15 @@ previous stage's gear.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
 
-from geardyn.geometry import StageGeometry
+from geardyn.dynamics.excitation import table_series, transmission_error_series
+from geardyn.errors import GeardynError
+from geardyn.geometry import PairGeometry, StageGeometry
 from geardyn.materials import Material
 
 __all__ = [
@@ -37,6 +39,8 @@ __all__ = [
     "half_inertia",
     "groove_coupling_stiffness",
     "mesh_gradient",
+    "line_of_action_frame",
+    "LineOfActionFrame",
 ]
 
 DOF_LABELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")
@@ -155,20 +159,14 @@ class Mesh:
 
     def stiffness_at(self, t):
         """Tabulated stiffness at times ``t`` [s] (periodic linear interpolation) [N/m]."""
-        P = self.stiffness_table.size
-        phase = np.mod(self.pinion_speed * np.asarray(t), self.table_period) / self.table_period * P
-        i = np.floor(phase).astype(int) % P
-        w = phase - np.floor(phase)
-        return self.stiffness_table[i] * (1 - w) + self.stiffness_table[(i + 1) % P] * w
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return table_series(t, self.stiffness_table, self.pinion_speed, self.table_period)
 
     def transmission_error(self, t):
         """``e(t)`` [m]."""
-        t = np.asarray(t, dtype=float)
-        omega = 2 * np.pi * self.mesh_frequency
-        e = np.full_like(t, self.te_mean)
-        for l, (a, phi) in enumerate(zip(self.te_amplitudes, self.te_phases), start=1):
-            e = e + a * np.sin(l * omega * t + phi)
-        return e
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return transmission_error_series(t, self.te_mean, self.te_amplitudes, self.te_phases,
+                                         2 * np.pi * self.mesh_frequency)[0]
 
 
 def half_inertia(material: Material, outer_radius: float, bore_radius: float, width: float,
@@ -203,6 +201,34 @@ def groove_coupling_stiffness(material: Material, neck_radius: float, length: fl
     return np.minimum(k, cap)
 
 
+@dataclass(frozen=True)
+class LineOfActionFrame:
+    """The transverse line of action of a pair in the global frame (docs/theory.md §9).
+
+    Attributes
+    ----------
+    t : ndarray, shape (3,)
+        Unit vector along the transverse line of action, ``sin(a_wt) e_c + s_p cos(a_wt) (e_z x e_c)``.
+    e_c, e_z : ndarray, shape (3,)
+        Pinion-to-gear centre direction (``+x``) and the shaft axis (``+z``).
+    tangent_pinion : ndarray, shape (3,)
+        From the pinion centre to the tangency point ``T_1`` of the line of action [m].
+    """
+
+    t: np.ndarray
+    e_c: np.ndarray
+    e_z: np.ndarray
+    tangent_pinion: np.ndarray
+
+
+def line_of_action_frame(pair: PairGeometry, pinion_sign: int) -> LineOfActionFrame:
+    """The line-of-action frame of ``pair`` for a pinion turning with sign ``pinion_sign`` about ``+z``."""
+    alpha = pair.working_pressure_angle
+    e_c, e_z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    t = np.sin(alpha) * e_c + pinion_sign * np.cos(alpha) * np.cross(e_z, e_c)
+    return LineOfActionFrame(t, e_c, e_z, pair.pinion.base_radius * np.cross(t, e_z) * pinion_sign)
+
+
 def mesh_gradient(stage: StageGeometry, pinion_sign: int, axial_sign: int,
                   contact_point: str = "pitch") -> np.ndarray:
     """Gradient ``d delta / d q`` of one half mesh on (pinion DOF, gear DOF), shape (12,).
@@ -224,13 +250,10 @@ def mesh_gradient(stage: StageGeometry, pinion_sign: int, axial_sign: int,
     """
     pair = stage.pair
     alpha = pair.working_pressure_angle
-    beta_b = pair.base_helix_angle
-    e_c, e_z = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
-    perp = np.cross(e_z, e_c)
-    t = np.sin(alpha) * e_c + pinion_sign * np.cos(alpha) * perp
-    n = np.cos(beta_b) * t + axial_sign * np.sin(beta_b) * e_z
+    frame = line_of_action_frame(pair, pinion_sign)
+    t, e_c, e_z, tangent_p = frame.t, frame.e_c, frame.e_z, frame.tangent_pinion
+    n = np.cos(pair.base_helix_angle) * t + axial_sign * np.sin(pair.base_helix_angle) * e_z
     rbp, rbg = pair.pinion.base_radius, pair.gear.base_radius
-    tangent_p = rbp * np.cross(t, e_z) * pinion_sign       # O_p -> T_1 (perpendicular to t)
     if contact_point == "pitch":
         r_p = rbp / np.cos(alpha) * e_c
         r_g = r_p - pair.centre_distance * e_c
@@ -241,7 +264,8 @@ def mesh_gradient(stage: StageGeometry, pinion_sign: int, axial_sign: int,
         r_p = tangent_p
         r_g = -rbg * np.cross(t, e_z) * pinion_sign
     else:
-        raise ValueError(f"contact_point = {contact_point!r}: allowed pitch, mid_path, base")
+        raise GeardynError(f"contact_point = {contact_point!r}: allowed pitch, mid_path, base",
+                           parameter="DynamicsOptions.contact_point")
     return np.concatenate([n, np.cross(r_p, n), -n, -np.cross(r_g, n)])
 
 
@@ -258,7 +282,11 @@ class DynamicModel:
         Constant external generalised forces (input and load torques) [N, N m].
     load_damping : ndarray, shape (n,)
         Viscous load on the output rotation that controls the rigid-body mode [N m s/rad].
-    info : dict
+    options : DynamicsOptions
+        The modelling choices it was built with.
+    stage_names : tuple of str
+    input_torque, output_torque : float
+        On the first pinion and the last gear [N m].
     """
 
     bodies: tuple[Body, ...]
@@ -266,7 +294,10 @@ class DynamicModel:
     springs: tuple[Spring, ...]
     torque: np.ndarray
     load_damping: np.ndarray
-    info: dict = field(default_factory=dict)
+    options: object = None
+    stage_names: tuple[str, ...] = ()
+    input_torque: float = 0.0
+    output_torque: float = 0.0
 
     @property
     def n_dof(self) -> int:

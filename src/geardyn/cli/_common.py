@@ -1,0 +1,150 @@
+"""Pieces every command module shares: argument types, the stage lookup, the fault builder, output.
+
+Command modules import from here, never from :mod:`geardyn.cli` itself (which only builds the
+parser and dispatches), so there is no import circle.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+from pathlib import Path
+
+from geardyn.errors import GeardynError
+from geardyn.io.results import json_default, write_atomic
+
+__all__ = [
+    "EXIT_USAGE",
+    "Parser",
+    "add_fault_options",
+    "add_fault_placement",
+    "add_progress_option",
+    "cli_faults",
+    "float_list",
+    "positive_int",
+    "print_json",
+    "progress_bar",
+    "select_stages",
+    "stage_of",
+    "wrote",
+    "write_figure",
+]
+
+EXIT_USAGE = 2
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with a one-line usage error plus a hint to ``--help`` (exit code 2)."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"geardyn: error: {message}\n(see '{self.prog} --help')\n")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number (got {text!r})") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1 (got {text})")
+    return value
+
+
+def float_list(text: str) -> list[float]:
+    """argparse type: comma-separated numbers."""
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers (got {text!r})") from None
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return values
+
+
+def print_json(obj) -> None:
+    """Print ``obj`` as indented JSON (NumPy scalars and arrays allowed)."""
+    print(json.dumps(obj, indent=2, default=json_default))
+
+
+def wrote(path) -> None:
+    """Tell the user on stderr that a file was written."""
+    print(f"wrote {path}", file=sys.stderr)
+
+
+def write_figure(fig, path) -> None:
+    """Save a matplotlib figure atomically (format from the suffix, PNG by default) and say so."""
+    path = Path(path)
+    write_atomic(path, lambda p: fig.savefig(p, format=path.suffix.lstrip(".") or "png", dpi=110))
+    wrote(path)
+
+
+def stage_of(train, number: int):
+    """Stage ``number`` (1-based) of ``train``; the library's error names the stages that exist."""
+    return train.stage(number)
+
+
+def select_stages(train, number):
+    """All stages, or the one numbered (``--stage``)."""
+    return train.stages if number is None else [stage_of(train, number)]
+
+
+def add_fault_placement(p) -> None:
+    """``--faulty-gear``, ``--half`` and ``--tooth``."""
+    p.add_argument("--faulty-gear", choices=["pinion", "gear"], default="pinion", help="gear with the fault (pinion)")
+    p.add_argument("--half", choices=["left", "right", "both"], help="herringbone half with the fault (left)")
+    p.add_argument("--tooth", type=int, default=0, help="faulty tooth number (0)")
+
+
+def add_fault_options(p) -> None:
+    """Where the fault sits, and what it is (``geardyn stiffness`` and ``geardyn simulate``)."""
+    add_fault_placement(p)
+    p.add_argument("--crack", type=float, metavar="PCT", help="root crack level, %% of q_max (10, 30, 50, 70 in "
+                   "the reference study)")
+    p.add_argument("--pitting", choices=["slight", "transitional", "moderate", "severe"],
+                   help="pitting level of the reference study's Table 2, in the default layout")
+
+
+def add_progress_option(p) -> None:
+    """``--progress`` / ``--no-progress`` (default: on when stderr is a terminal)."""
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar with the time left on stderr (default: when stderr is a terminal)")
+
+
+@contextlib.contextmanager
+def progress_bar(args, description: str, total: float = 1.0, unit: str = ""):
+    """A tqdm bar as a library progress callback ``callback(done)`` (``done`` in ``[0, total]``).
+
+    Yields ``None`` when the bar is off (``--no-progress``, or stderr is not a terminal).
+    """
+    show = args.progress if getattr(args, "progress", None) is not None else sys.stderr.isatty()
+    if not show or getattr(args, "json", False) and args.progress is None:
+        yield None
+        return
+    from tqdm import tqdm
+
+    counts = "{percentage:3.0f} %" if total == 1.0 else "{n:.3g}/{total:.3g}{unit}"
+    with tqdm(total=total, desc=description, unit=unit, file=sys.stderr, leave=False,
+              bar_format="{desc} [{bar:30}] " + counts + " {elapsed}, {remaining} left") as bar:
+        def update(done: float) -> None:
+            bar.update(done - bar.n)
+
+        yield update
+
+
+def cli_faults(args, stage):
+    """The fault given by ``--crack``/``--pitting`` (on ``--faulty-gear``, ``--tooth``, ``--half``), else the
+    case's faults. The fault objects validate themselves; their messages name the parameter and
+    :func:`geardyn.cli.main` maps it to the flag."""
+    from geardyn.faults import RootCrack, ToothFault, halves_of
+
+    if args.crack is None and args.pitting is None:
+        if args.half is not None or args.tooth != 0:
+            raise GeardynError("--half and --tooth place a fault: add --crack PCT or --pitting LEVEL")
+        return stage.faults
+    crack = None if args.crack is None else RootCrack(args.crack / 100)
+    fault = ToothFault(args.faulty_gear, args.tooth, halves_of(args.half), crack, args.pitting or ())
+    fault.check_on(stage.geometry)
+    return [fault]

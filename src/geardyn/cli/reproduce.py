@@ -1,0 +1,29 @@
+"""``geardyn reproduce``: the reference study's tables and figures rebuilt as a report."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from geardyn.cli._common import add_progress_option, progress_bar, wrote
+
+
+def add_parser(sub) -> None:
+    pr = sub.add_parser("reproduce", help="rebuild the reference study's tables and figures as a report")
+    pr.add_argument("--quick", action="store_true", help="coarser grids, shorter simulations (< 3 minutes)")
+    pr.add_argument("--out", default="geardyn-report", metavar="DIR", help="output folder (geardyn-report/)")
+    add_progress_option(pr)
+    pr.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from geardyn.reproduction.report import reproduce
+
+    t0 = time.perf_counter()
+    with progress_bar(args, "reproduce", total=1.0) as callback:
+        results = reproduce(args.out, quick=args.quick, progress=callback)
+    out = Path(args.out)
+    wrote(out / "report.html")
+    wrote(out / "results.json")
+    print(f"{out}: the reference study rebuilt ({results['mode']}, {time.perf_counter() - t0:.1f} s)")
+    return 0

@@ -1,0 +1,396 @@
+"""Compiled kernels of the time integration: the right-hand sides and the integrators, once each.
+
+A model reaches the kernels as one typed structure (a named tuple of arrays), never as a list of
+positional arguments:
+
+* :class:`MeshArrays`: every half mesh's gradient, TVMS table and excitation, shared by both models;
+* :class:`FullModel`: the physical model, ``M q'' + C q' + K q = F - sum_m F_m g_m + Q_f``
+  (docs/theory.md §9), with the structure as CSR matrices and each mesh as its 12 gradient entries;
+* :class:`ReducedModel`: the modally reduced model of :mod:`geardyn.dynamics.reduced`.
+
+:func:`rhs` dispatches on the model's type at compile time (``numba.extending.overload``), so
+:func:`rk4` and :func:`dopri54` are written once for both models and cached on disk. The
+excitation comes from :mod:`geardyn.dynamics.excitation`.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numba as nb
+import numpy as np
+from numba.core import types
+from numba.extending import overload
+
+from geardyn.dynamics.excitation import table_position, table_value, transmission_error
+
+__all__ = ["MeshArrays", "FullModel", "ReducedModel", "rhs", "rk4", "dopri54", "rhs_floor", "mesh_outputs", "evaluate",
+           "DOPRI_TABLEAU"]
+
+MeshArrays = namedtuple("MeshArrays", [
+    "dofs",        # (M, 12) int64: global DOF of each gradient entry
+    "grad",        # (M, 12): d delta / d q
+    "table",       # (M, P): TVMS tables [N/m], zero-padded to the longest
+    "size",        # (M,) int64: entries of each table
+    "period",      # (M,): pinion angle spanned by each table [rad]
+    "speed",       # (M,): pinion speed [rad/s]
+    "damp",        # (M,): mesh damping [N s/m]
+    "te_mean",     # (M,): mean transmission error [m]
+    "te_amp",      # (M, L): harmonic amplitudes [m]
+    "te_phase",    # (M, L): phases [rad]
+    "te_omega",    # (M,): mesh angular frequency [rad/s]
+    "backlash",    # (M,): half clearance [m]
+    "friction",    # (M, P, 12): friction generalised force per newton of mesh force
+    "has_friction",
+    "contact_loss",
+])
+
+FullModel = namedtuple("FullModel", [
+    "minv",        # (n,): inverse masses [1/kg, 1/(kg m^2)]
+    "force",       # (n,): constant external loads [N, N m]
+    "K_ptr", "K_idx", "K_val",   # structural stiffness, CSR
+    "C_ptr", "C_idx", "C_val",   # structural damping, CSR
+    "mesh",        # MeshArrays
+    "work",        # (n,) scratch: the generalised force
+])
+
+ReducedModel = namedtuple("ReducedModel", [
+    "lam",         # (r,): retained eigenvalues omega^2 (0 for the rigid rotation) [1/s^2]
+    "D",           # (r, r): modal damping Phi^T C Phi [1/s]
+    "PhiF0",       # (r,): modal static load
+    "PhiGt",       # (r, M): Phi^T G^T
+    "A",           # (M, r): G Phi
+    "B",           # (M, M): G R G^T, residual flexibility seen by the meshes [m/N]
+    "s0",          # (M,): G R F_0 [m]
+    "kbar",        # (M,): mean mesh stiffness [N/m]
+    "mesh",        # MeshArrays
+    "work",        # (7, M) scratch
+    "lhs",         # (M, M) scratch
+])
+
+
+@nb.njit(cache=True)
+def mesh_force(k, d, dd, damping, backlash, contact_loss):
+    """Mesh force ``k f(delta) + c delta'`` [N]; ``f`` is the backlash dead band, and the force is
+    zero when ``contact_loss`` is set and the teeth are apart (``delta <= b``)."""
+    if d > backlash:
+        fd = d - backlash
+    elif d < -backlash:
+        fd = d + backlash
+    else:
+        fd = 0.0
+    if contact_loss and d <= backlash:
+        return 0.0
+    return k * fd + damping * dd
+
+
+@nb.njit(cache=True)
+def _excitation(t, ms, m):
+    """(e, de/dt, table position i0, i1, w, stiffness k) of mesh ``m`` at time ``t``."""
+    e, de = transmission_error(t, ms.te_mean[m], ms.te_amp[m], ms.te_phase[m], ms.te_omega[m])
+    i0, i1, w = table_position(t, ms.speed[m], ms.period[m], ms.size[m])
+    return e, de, i0, i1, w, table_value(ms.table[m], i0, i1, w)
+
+
+@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+def _full_rhs(t, y, dy, delta_out, force_out, model):
+    n = model.minv.size
+    ms = model.mesh
+    f = model.work
+    for i in range(n):
+        dy[i] = y[n + i]
+    for i in range(n):
+        acc = model.force[i]
+        for p in range(model.K_ptr[i], model.K_ptr[i + 1]):
+            acc -= model.K_val[p] * y[model.K_idx[p]]
+        for p in range(model.C_ptr[i], model.C_ptr[i + 1]):
+            acc -= model.C_val[p] * y[n + model.C_idx[p]]
+        f[i] = acc
+    for m in range(ms.dofs.shape[0]):
+        d = 0.0
+        dd = 0.0
+        for j in range(12):
+            d += ms.grad[m, j] * y[ms.dofs[m, j]]
+            dd += ms.grad[m, j] * y[n + ms.dofs[m, j]]
+        e, de, i0, i1, w, k = _excitation(t, ms, m)
+        d -= e
+        dd -= de
+        F = mesh_force(k, d, dd, ms.damp[m], ms.backlash[m], ms.contact_loss)
+        delta_out[m] = d
+        force_out[m] = F
+        for j in range(12):
+            f[ms.dofs[m, j]] -= F * ms.grad[m, j]
+        if ms.has_friction:
+            for j in range(12):
+                f[ms.dofs[m, j]] += F * (ms.friction[m, i0, j] * (1.0 - w) + ms.friction[m, i1, j] * w)
+    for i in range(n):
+        dy[n + i] = f[i] * model.minv[i]
+
+
+@nb.njit(cache=True)
+def _solve_small(a, b, x):
+    """Gaussian elimination with partial pivoting for the small mesh system (in place, into x)."""
+    n = b.size
+    for c in range(n):
+        p = c
+        for r in range(c + 1, n):
+            if abs(a[r, c]) > abs(a[p, c]):
+                p = r
+        if p != c:
+            for j in range(n):
+                a[c, j], a[p, j] = a[p, j], a[c, j]
+            b[c], b[p] = b[p], b[c]
+        for r in range(c + 1, n):
+            f = a[r, c] / a[c, c]
+            for j in range(c, n):
+                a[r, j] -= f * a[c, j]
+            b[r] -= f * b[c]
+    for r in range(n - 1, -1, -1):
+        acc = b[r]
+        for j in range(r + 1, n):
+            acc -= a[r, j] * x[j]
+        x[r] = acc / a[r, r]
+
+
+@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+def _reduced_rhs(t, y, dy, delta_out, force_out, model):
+    r = model.lam.size
+    nm = model.kbar.size
+    ms = model.mesh
+    e, de, k, rhs_, w_e, delta, p = (model.work[0], model.work[1], model.work[2], model.work[3], model.work[4],
+                                     model.work[5], model.work[6])
+    lhs = model.lhs
+    for m in range(nm):
+        e[m], de[m], _, _, _, k[m] = _excitation(t, ms, m)
+    # solve [I - B diag(kbar - k)] delta = A eta + s0 + B (kbar e + c de) - e
+    for m in range(nm):
+        w_e[m] = model.kbar[m] * e[m] + ms.damp[m] * de[m]
+    for i in range(nm):
+        acc = model.s0[i] - e[i]
+        for j in range(r):
+            acc += model.A[i, j] * y[j]
+        for j in range(nm):
+            acc += model.B[i, j] * w_e[j]
+            lhs[i, j] = (1.0 if i == j else 0.0) - model.B[i, j] * (model.kbar[j] - k[j])
+        rhs_[i] = acc
+    _solve_small(lhs, rhs_, delta)
+    for m in range(nm):
+        p[m] = (model.kbar[m] - k[m]) * delta[m] + w_e[m]
+    for i in range(r):
+        dy[i] = y[r + i]
+        acc = model.PhiF0[i] - model.lam[i] * y[i]
+        for j in range(r):
+            acc -= model.D[i, j] * y[r + j]
+        for j in range(nm):
+            acc += model.PhiGt[i, j] * p[j]
+        dy[r + i] = acc
+    for m in range(nm):
+        dd = -de[m]
+        for j in range(r):
+            dd += model.A[m, j] * y[r + j]
+        delta_out[m] = delta[m]
+        force_out[m] = mesh_force(k[m], delta[m], dd, ms.damp[m], 0.0, False)
+
+
+def rhs(t, y, dy, delta_out, force_out, model):
+    """``dy = f(t, y)`` of a :class:`FullModel` or :class:`ReducedModel`; also writes each mesh's
+    dynamic transmission error [m] and force [N] into ``delta_out`` and ``force_out``.
+
+    A compile-time dispatch (usable inside compiled code only).
+    """
+    raise NotImplementedError("geardyn.dynamics.kernels.rhs is called from compiled code only")
+
+
+@overload(rhs, jit_options={"cache": True})
+def _rhs_dispatch(t, y, dy, delta_out, force_out, model):
+    if isinstance(model, types.BaseNamedTuple) and model.instance_class is FullModel:
+        def full(t, y, dy, delta_out, force_out, model):
+            _full_rhs(t, y, dy, delta_out, force_out, model)
+        return full
+    if isinstance(model, types.BaseNamedTuple) and model.instance_class is ReducedModel:
+        def reduced(t, y, dy, delta_out, force_out, model):
+            _reduced_rhs(t, y, dy, delta_out, force_out, model)
+        return reduced
+    return None
+
+
+@nb.njit(cache=True)
+def rhs_floor(n_calls, y, dy, delta_out, force_out, model):
+    """Call the right-hand side ``n_calls`` times in a compiled loop (the cost floor of a step)."""
+    for i in range(n_calls):
+        rhs(i * 1e-7, y, dy, delta_out, force_out, model)
+
+
+@nb.njit(cache=True)
+def evaluate(t, y, model):
+    """One right-hand-side evaluation: ``(dy, delta, force)`` at time ``t`` [s] and state ``y``."""
+    nm = model.mesh.dofs.shape[0]
+    dy = np.empty(y.size)
+    d = np.empty(nm)
+    f = np.empty(nm)
+    rhs(t, y, dy, d, f, model)
+    return dy, d, f
+
+
+@nb.njit(cache=True)
+def mesh_outputs(t, Y, model):
+    """Each mesh's DTE [m] and force [N] at the times ``t`` (S,) and states ``Y`` (S, N); shape (S, M) each."""
+    nm = model.mesh.dofs.shape[0]
+    d = np.empty((t.size, nm))
+    f = np.empty((t.size, nm))
+    dy = np.empty(Y.shape[1])
+    for i in range(t.size):
+        rhs(t[i], Y[i], dy, d[i], f[i], model)
+    return d, f
+
+
+@nb.njit(cache=True)
+def diverged(y, limit):
+    """Index of the first state entry that is non-finite or beyond ``limit``, else -1."""
+    for i in range(y.size):
+        if not np.isfinite(y[i]) or abs(y[i]) > limit:
+            return i
+    return -1
+
+
+@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+def rk4(t0, y0, dt, steps_per_sample, n_samples, limit, model):
+    """Classical fixed-step RK4 from ``(t0, y0)``, sampled every ``steps_per_sample`` steps.
+
+    Returns
+    -------
+    (q (S, N/2), delta (S, M), force (S, M), final state, final time, index of a diverged entry or -1)
+        On divergence the outputs stop at the last good sample.
+    """
+    N = y0.size
+    n = N // 2
+    nm = model.mesh.dofs.shape[0]
+    out_q = np.empty((n_samples, n))
+    out_d = np.empty((n_samples, nm))
+    out_f = np.empty((n_samples, nm))
+    y = y0.copy()
+    k1 = np.empty(N)
+    k2 = np.empty(N)
+    k3 = np.empty(N)
+    k4 = np.empty(N)
+    tmp = np.empty(N)
+    dd = np.empty(nm)
+    ff = np.empty(nm)
+    t = t0
+    for s in range(n_samples):
+        for _ in range(steps_per_sample):
+            rhs(t, y, k1, dd, ff, model)
+            for i in range(N):
+                tmp[i] = y[i] + 0.5 * dt * k1[i]
+            rhs(t + 0.5 * dt, tmp, k2, dd, ff, model)
+            for i in range(N):
+                tmp[i] = y[i] + 0.5 * dt * k2[i]
+            rhs(t + 0.5 * dt, tmp, k3, dd, ff, model)
+            for i in range(N):
+                tmp[i] = y[i] + dt * k3[i]
+            rhs(t + dt, tmp, k4, dd, ff, model)
+            for i in range(N):
+                y[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            t += dt
+        bad = diverged(y, limit)
+        if bad >= 0:
+            return out_q[:s], out_d[:s], out_f[:s], y, t, bad
+        rhs(t, y, k1, dd, ff, model)
+        out_q[s] = y[:n]
+        out_d[s] = dd
+        out_f[s] = ff
+    return out_q, out_d, out_f, y, t, -1
+
+
+#: Dormand-Prince 5(4): nodes C, matrix A, 5th-order weights B and error weights E (B - B*).
+DOPRI_TABLEAU = (
+    np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0]),
+    np.array([
+        [0, 0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0],
+        [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+    ]),
+    np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0]),
+    np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0])
+    - np.array([5179 / 57600, 0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40]),
+)
+
+
+@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+def dopri54(t0, y0, h0, dt_out, n_samples, rtol, atol, h_max, limit, Cc, A, Bw, Ew, model):
+    """Adaptive Dormand-Prince 5(4) with FSAL, sampled every ``dt_out`` [s].
+
+    Returns
+    -------
+    as :func:`rk4`, plus the accepted steps; the divergence index is -2 when the step size fell
+    below 1e-14 s.
+    """
+    N = y0.size
+    n = N // 2
+    nm = model.mesh.dofs.shape[0]
+    out_q = np.empty((n_samples, n))
+    out_d = np.empty((n_samples, nm))
+    out_f = np.empty((n_samples, nm))
+    y = y0.copy()
+    K = np.empty((7, N))
+    tmp = np.empty(N)
+    ynew = np.empty(N)
+    enew = np.empty(N)
+    dd = np.empty(nm)
+    ff = np.empty(nm)
+    t = t0
+    h = h0
+    steps = 0
+    rhs(t, y, K[0], dd, ff, model)
+    for s in range(n_samples):
+        t_target = t0 + (s + 1) * dt_out
+        while t < t_target - 1e-15 * abs(t_target):
+            hs = min(h, h_max, t_target - t)
+            for st in range(1, 7):
+                # state index innermost: contiguous rows of K, which the compiler vectorises
+                for i in range(N):
+                    tmp[i] = y[i]
+                for j in range(st):
+                    c = hs * A[st, j]
+                    if c != 0.0:
+                        for i in range(N):
+                            tmp[i] += c * K[j, i]
+                rhs(t + Cc[st] * hs, tmp, K[st], dd, ff, model)
+            for i in range(N):
+                ynew[i] = y[i]
+                enew[i] = 0.0
+            for j in range(7):
+                cb, ce = hs * Bw[j], hs * Ew[j]
+                if cb != 0.0 or ce != 0.0:
+                    for i in range(N):
+                        ynew[i] += cb * K[j, i]
+                        enew[i] += ce * K[j, i]
+            err = 0.0
+            for i in range(N):
+                sc = atol[i] + rtol * max(abs(y[i]), abs(ynew[i]))
+                err += (enew[i] / sc) ** 2
+            err = np.sqrt(err / N)
+            if err <= 1.0:
+                t += hs
+                for i in range(N):
+                    y[i] = ynew[i]
+                    K[0, i] = K[6, i]          # FSAL
+                steps += 1
+                fac = 0.9 * err ** -0.2 if err > 0 else 5.0
+                h = hs * min(5.0, max(0.2, fac))
+            else:
+                h = hs * max(0.2, 0.9 * err ** -0.2)
+            if h < 1e-14:
+                return out_q[:s], out_d[:s], out_f[:s], y, t, -2, steps
+        bad = diverged(y, limit)
+        if bad >= 0:
+            return out_q[:s], out_d[:s], out_f[:s], y, t, bad, steps
+        rhs(t, y, tmp, dd, ff, model)
+        out_q[s] = y[:n]
+        out_d[s] = dd
+        out_f[s] = ff
+    return out_q, out_d, out_f, y, t, -1, steps

@@ -1,0 +1,330 @@
+"""Every matplotlib figure geardyn draws.
+
+Each function returns a :class:`matplotlib.figure.Figure` (or draws into ``ax`` when given and
+returns its figure). New figures are plain ``Figure`` objects, not registered with pyplot, so no
+function here changes global state (backend, open-figure list); save them with
+``fig.savefig(...)``, or show them in a notebook by leaving them as the cell's value. Axes carry
+units in brackets; micrometres are written µm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "new_figure",
+    "plot_analysis",
+    "plot_campbell",
+    "plot_dte_responses",
+    "plot_fault_ladder_stiffness",
+    "plot_severity",
+    "plot_fe_check",
+    "plot_mesh_stiffness",
+    "plot_revolution_stiffness",
+    "plot_simulation",
+    "plot_stage_stiffness",
+]
+
+UM = "µm"
+
+
+def new_figure(nrows: int = 1, ncols: int = 1, figsize=(7, 3.5), **kwargs):
+    """A ``Figure`` with a ``nrows x ncols`` array of axes (always 2-D), laid out with constrained layout.
+
+    Returns
+    -------
+    (Figure, ndarray of Axes, shape (nrows, ncols))
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kwargs)
+    return fig, axes
+
+
+def _axes(ax, figsize=(7, 3.5)):
+    if ax is not None:
+        return ax.figure, ax
+    fig, axes = new_figure(figsize=figsize)
+    return fig, axes[0, 0]
+
+
+def plot_mesh_stiffness(k, ax=None, periods: float | None = 2.0, shade_zones: bool = True, label=None, **kwargs):
+    """Stage TVMS against time, with the multi-pair contact zones shaded.
+
+    Parameters
+    ----------
+    k : geardyn.results.MeshStiffness
+    ax : matplotlib Axes, optional
+    periods : float or None
+        Mesh periods to show (repeating the periodic table); ``None`` shows the computed range.
+    shade_zones : bool
+        Shade the positions where more pairs are in contact than the minimum.
+
+    Returns
+    -------
+    Figure
+    """
+    fig, ax = _axes(ax)
+    t, kk, pairs = k.time, k.total, k.pairs_in_contact
+    if periods is not None:
+        span = k.time[-1] - k.time[0] + (k.time[1] - k.time[0])
+        reps = int(np.ceil(periods * k.mesh_period / span))
+        t = np.concatenate([k.time + i * span for i in range(reps)])
+        kk, pairs = np.tile(kk, reps), np.tile(pairs, reps)
+        keep = t <= periods * k.mesh_period
+        t, kk, pairs = t[keep], kk[keep], pairs[keep]
+    ax.plot(t * 1e3, kk / 1e9, label=label or k.stage_name, **kwargs)
+    if shade_zones and pairs.size:
+        more = pairs > pairs.min()
+        ax.fill_between(t * 1e3, 0, 1, where=more, transform=ax.get_xaxis_transform(), color="0.85", step="mid",
+                        zorder=0, label=f"{pairs.min() + 1}+ pairs (left half)" if k.stage.kind == "herringbone"
+                        else (f"{pairs.min() + 1}+ pairs" if k.stage.kind == "helical" else "double contact"))
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
+    ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def plot_revolution_stiffness(ax, stage, k, faults, member: str, slices: int, hertz: str = "linear"):
+    """Healthy and faulty TVMS of ``stage`` at ``k``'s angles, the faulty teeth's engagement shaded."""
+    from geardyn.faults import engagement_window
+
+    healthy = stage.mesh_stiffness(slices=slices, pinion_angle=k.angle, hertz=hertz, faults=())
+    ax.plot(k.time * 1e3, healthy.total / 1e9, color="0.5", lw=0.8, label="healthy")
+    if faults:
+        ax.plot(k.time * 1e3, k.total / 1e9, color="C3", lw=0.9, label="faulty")
+        for f in faults:
+            window = engagement_window(stage.geometry, f.member, f.tooth, 8)
+            ax.axvspan(window[0] / stage.pinion_speed * 1e3, window[-1] / stage.pinion_speed * 1e3,
+                       color="C3", alpha=0.12, label=f"{f.member} tooth {f.tooth} in mesh")
+    kind = stage.geometry.kind
+    ax.set_title(f"{k.stage_name}: normal TVMS over one revolution of the {member}"
+                 + (f" ({'; '.join(f.describe(kind) for f in faults)})" if faults else ""), fontsize="small")
+    ax.set_xlim(k.time[0] * 1e3, k.time[-1] * 1e3)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
+    ax.legend(loc="lower right", fontsize="small")
+
+
+def plot_stage_stiffness(results, slices: int, hertz: str = "linear", revolution: bool = False,
+                         member: str = "pinion"):
+    """``geardyn stiffness --plot``: one panel per stage.
+
+    A healthy stage shows two mesh periods; with a fault (or ``revolution``), one revolution of the
+    faulty gear, healthy beside faulty. ``results`` is a list of ``(Stage, MeshStiffness, faults)``.
+    """
+    fig, axes = new_figure(len(results), 1, figsize=(8, 3.4 * len(results)))
+    for ax, (stage, k, faults) in zip(axes[:, 0], results):
+        if not faults and not revolution:
+            plot_mesh_stiffness(k, ax=ax, periods=2.0)
+            ax.set_title(f"{k.stage_name}: {k.stage.kind}, normal TVMS over two mesh periods")
+            continue
+        who = faults[0].member if faults else member
+        periods = stage.revolution_periods[who]
+        if k.angle.size < 2 or not np.isclose(k.angle[-1] - k.angle[0], 2 * np.pi * periods / stage.geometry.pinion.teeth,
+                                              rtol=0.05):
+            k = stage.mesh_stiffness(slices=slices, positions=k.positions or 256, periods=periods, hertz=hertz,
+                                     faults=faults)
+        plot_revolution_stiffness(ax, stage, k, faults, who, slices, hertz)
+    return fig
+
+
+def plot_simulation(result, stage: int | None = None, f_max: float | None = None, window: float | None = None):
+    """DTE of each stage against time, and its spectrum with the mesh harmonics marked.
+
+    Parameters
+    ----------
+    result : geardyn.results.SimulationResult
+    stage : int, optional
+        One stage (1-based); default all.
+    f_max : float, optional
+        Upper frequency limit [Hz] (default 3.5 f_m).
+    window : float, optional
+        Time window shown [s] (default ten mesh periods, so the waveform is legible).
+    """
+    stages = result.stages if stage is None else [stage]
+    fig, axes = new_figure(len(stages), 2, figsize=(11, 3.2 * len(stages)))
+    for row, k in zip(axes, stages):
+        fm = result.model.meshes[result.stage_meshes(k)[0]].mesh_frequency
+        span = window or 10.0 / fm
+        sel = result.time - result.time[0] <= span
+        dte = result.stage_dte(k) * 1e6
+        row[0].plot((result.time[sel] - result.time[0]) * 1e3, dte[sel], lw=0.8)
+        row[0].set_xlabel("time after the transient [ms]")
+        row[0].set_ylabel(f"DTE [{UM}]")
+        row[0].set_title(f"stage {k}: dynamic transmission error")
+        f, a = result.spectrum("dte", k)
+        row[1].plot(f, a * 1e6, lw=0.6)
+        for h in (1, 2, 3):
+            row[1].axvline(h * fm, color="C3", lw=0.5, ls=":")
+        row[1].set_xlim(0, f_max or 3.5 * fm)
+        row[1].set_xlabel("frequency [Hz]")
+        row[1].set_ylabel(f"amplitude [{UM}]")
+        row[1].set_title(f"stage {k}: spectrum (dotted: mesh harmonics)")
+    return fig
+
+
+def plot_campbell(train, modes, harmonics: int = 5):
+    """Campbell-style diagram: mesh harmonics against input speed, natural frequencies as lines."""
+    rpm0 = train.input_speed * 60 / (2 * np.pi)
+    rpm = np.linspace(0, 1.5 * rpm0, 50)
+    fig, axes = new_figure(figsize=(7, 5))
+    ax = axes[0, 0]
+    f_max = 0.0
+    for st in train.stages:
+        for h in range(1, harmonics + 1):
+            line = h * st.mesh_frequency * rpm / rpm0
+            f_max = max(f_max, line[-1])
+            ax.plot(rpm, line, lw=0.8, label=f"{st.name} h x f_m, h = 1..{harmonics}" if h == 1 else None,
+                    color=f"C{st.index - 1}")
+    for f in modes.frequency[~modes.rigid]:
+        if f < f_max:
+            ax.axhline(f, color="0.6", lw=0.5)
+    ax.axvline(rpm0, color="k", ls=":", lw=0.8, label="operating speed")
+    ax.set_xlabel("input speed [rpm]")
+    ax.set_ylabel("frequency [Hz]")
+    ax.set_ylim(0, f_max)
+    ax.set_title("Campbell diagram: mesh harmonics (lines) and natural frequencies (grey)")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def plot_fe_check(out, stage_name: str = ""):
+    """Analytical and FE slice mesh stiffness over one mesh period (healthy, and cracked if computed).
+
+    ``out`` is a :class:`geardyn.results.FECheckResult`.
+    """
+    fig, axes = new_figure(figsize=(7, 3.5))
+    ax = axes[0, 0]
+    x = np.linspace(0, 1, len(out.stiffness_fe_N_per_m), endpoint=False)
+    ax.plot(x, np.asarray(out.stiffness_analytical_N_per_m) / 1e9, label="analytical (potential energy)")
+    ax.plot(x, np.asarray(out.stiffness_fe_N_per_m) / 1e9, label=f"FE ({out.mesh_size_mm:g} mm)")
+    if out.stiffness_cracked_fe_N_per_m is not None:
+        ax.plot(x, np.asarray(out.stiffness_cracked_analytical_N_per_m) / 1e9, "--", label="analytical, cracked")
+        ax.plot(x, np.asarray(out.stiffness_cracked_fe_N_per_m) / 1e9, "--", label="FE, cracked")
+    ax.set_xlabel("mesh position [mesh periods]")
+    ax.set_ylabel("slice mesh stiffness [10$^9$ N/m]")
+    ax.set_title(f"{stage_name}: transverse slice, analytical against FE")
+    ax.legend(fontsize="small")
+    return fig
+
+
+def plot_analysis(rec, out, f_shaft, teeth):
+    """``geardyn analyze --plot``: the signal, its spectrum with harmonics and sidebands, and the TSA."""
+    from pathlib import Path
+
+    from geardyn.analysis.spectra import amplitude_spectrum
+    from geardyn.analysis.tsa import time_synchronous_average
+
+    x = rec.samples
+    panels = 3 if f_shaft else 2
+    fig, axes = new_figure(panels, 1, figsize=(8, 2.8 * panels))
+    axes = axes[:, 0]
+    t = np.arange(x.size) / rec.sample_rate
+    axes[0].plot(t, x, lw=0.5)
+    axes[0].set_xlabel("time [s]")
+    axes[0].set_title(f"{Path(rec.source).name} [{rec.channel}]")
+    f, a = amplitude_spectrum(x, rec.sample_rate)
+    axes[1].plot(f, a, lw=0.6)
+    for h in out["mesh_harmonics"]:
+        axes[1].axvline(h["frequency_Hz"], color="C3", lw=0.6, ls=":")
+    for fam in out["sidebands"]:
+        for k in range(1, fam["count"] + 1):
+            for sgn in (-1, 1):
+                axes[1].axvline(fam["harmonic_Hz"] + sgn * k * fam["spacing_Hz"], color="C2", lw=0.4, ls="--")
+    if out["mesh_harmonics"]:
+        axes[1].set_xlim(0, 1.3 * out["mesh_harmonics"][-1]["frequency_Hz"])
+    axes[1].set_xlabel("frequency [Hz]")
+    axes[1].set_title("amplitude spectrum (dotted: mesh harmonics, dashed: sidebands)")
+    if f_shaft:
+        tsa = time_synchronous_average(x, rec.sample_rate, shaft_frequency=f_shaft, teeth=teeth)
+        angle = np.arange(tsa.signal.size) / tsa.signal.size * 360
+        axes[2].plot(angle, tsa.signal, lw=0.7, label="TSA")
+        axes[2].plot(angle, tsa.difference, lw=0.7, label="difference")
+        axes[2].set_xlabel("shaft angle [deg]")
+        axes[2].set_title(f"time-synchronous average over {tsa.revolutions} revolutions")
+        axes[2].legend(fontsize="small")
+    return fig
+
+
+def plot_fault_ladder_stiffness(stage, faults_by_label: dict, slices: int, positions: int = 64):
+    """TVMS of ``stage`` over one pinion revolution: healthy, and with each labelled fault list.
+
+    Parameters
+    ----------
+    stage : geardyn.train.Stage
+    faults_by_label : dict
+        ``label -> [ToothFault, ...]`` (e.g. the coupling levels of the reference study).
+    slices, positions : int
+        Slices per half and positions per mesh period.
+    """
+    from geardyn.faults import engagement_window
+
+    h = stage.mesh_stiffness(slices=slices, positions=positions, periods=stage.geometry.pinion.teeth, faults=())
+    fig, axes = new_figure(figsize=(10, 3.6))
+    ax = axes[0, 0]
+    ax.plot(h.time * 1e3, h.total / 1e9, color="0.4", lw=0.8, label="healthy")
+    for label, faults in faults_by_label.items():
+        k = stage.mesh_stiffness(slices=slices, pinion_angle=h.angle, faults=faults)
+        ax.plot(k.time * 1e3, k.total / 1e9, lw=0.8, label=f"{label}: {faults[0].describe(stage.geometry.kind)}")
+    w = engagement_window(stage.geometry, "pinion", 0, 8) / stage.pinion_speed * 1e3
+    ax.axvspan(w[0], w[-1], color="C3", alpha=0.1, label="faulty tooth in mesh")
+    ax.set_xlim(0, h.time[-1] * 1e3)
+    ax.set_xlabel("time [ms]")
+    ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
+    ax.set_title(f"{stage.name} TVMS over one pinion revolution")
+    ax.legend(fontsize="x-small", loc="lower right")
+    return fig
+
+
+def plot_dte_responses(train, runs: dict, spacings=None):
+    """DTE traces (a legible window) and spectra of both stages, healthy against the 70 % fault.
+
+    ``runs`` maps ``"healthy"`` and ``("70%", stage)`` to :class:`~geardyn.results.SimulationResult`;
+    the spectra mark the mesh harmonics (dotted) and the sidebands at the faulty pinion's shaft
+    frequency (dashed).
+    """
+    fig, axes = new_figure(2, 2, figsize=(11, 6))
+    for row, stage in zip(axes, (1, 2)):
+        st = train.stage(stage)
+        fm = st.mesh_frequency
+        spacing = st.pinion_speed / (2 * np.pi) if spacings is None else spacings[stage - 1]
+        for label, run in (("healthy", runs["healthy"]), ("70 % + severe", runs[("70%", stage)])):
+            tt = run.time - run.time[0]
+            sel = tt < 8.0 / fm
+            row[0].plot(tt[sel] * 1e3, run.stage_dte(stage)[sel] * 1e6, lw=0.8, label=label)
+            f, a = run.spectrum("dte", stage)
+            row[1].plot(f, a * 1e6, lw=0.6, label=label)
+        for h in (1, 2, 3):
+            row[1].axvline(h * fm, color="k", ls=":", lw=0.8)
+            for k in (1, 2, 3):
+                for sgn in (-1, 1):
+                    row[1].axvline(h * fm + sgn * k * spacing, color="C3", ls=(0, (6, 4)), lw=0.5)
+        row[1].set_xlim(0.5 * fm, 3.3 * fm)
+        row[1].set_yscale("log")
+        row[1].set_ylim(1e-6, 5)
+        row[0].set_title(f"stage {stage}: DTE, fault on the stage-{stage} pinion (8 mesh periods)")
+        row[1].set_title(f"stage {stage}: spectrum (dotted: harmonics, dashed: sidebands)")
+        row[0].set_xlabel("time after the transient [ms]")
+        row[0].set_ylabel(f"DTE [{UM}]")
+        row[1].set_xlabel("frequency [Hz]")
+        row[1].set_ylabel(f"amplitude [{UM}]")
+        row[0].legend(fontsize="x-small")
+    return fig
+
+
+def plot_severity(rows: list[dict], levels: list[str]):
+    """Largest DTE deviation against the coupling level, geardyn beside the reference study (Table 8)."""
+    fig, axes = new_figure(figsize=(7, 3.6))
+    ax = axes[0, 0]
+    x = np.arange(len(levels))
+    for key, label in (("stage1_max_displacement_um", "stage 1"), ("stage2_max_displacement_um", "stage 2")):
+        ax.plot(x, [r[key] for r in rows], "o-", label=f"geardyn {label}")
+        ax.plot(x, [r["seed_" + key] for r in rows], "s--", alpha=0.6, label=f"reference study {label}")
+    ax.set_xticks(x, levels)
+    ax.set_xlabel("crack-pitting coupling level")
+    ax.set_ylabel(f"max |DTE - mean| [{UM}]")
+    ax.set_title("Response against severity (Table 8 analog)")
+    ax.legend(fontsize="x-small")
+    return fig

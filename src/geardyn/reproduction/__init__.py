@@ -1,0 +1,1 @@
+"""Rebuilding the reference study: its published numbers, the tables, and the report."""

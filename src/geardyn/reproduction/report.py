@@ -1,0 +1,388 @@
+"""``geardyn reproduce``: rebuild the reference study's results with geardyn and compare them.
+
+Runs the whole pipeline on the built-in ``paper`` case and writes ``report.html`` (one
+self-contained file: figures embedded as PNG data, readable offline) and ``results.json`` (every
+table as numbers). Each of the study's results stands beside geardyn's, with the difference and a
+sentence where they differ and why (docs/theory.md §11).
+
+The work is a list of named steps (:data:`STEPS`), each a small function of a :class:`_Run`; the
+HTML is one function per section. Nothing here changes global state: figures are plain
+matplotlib ``Figure`` objects and warnings are silenced only inside :func:`reproduce`.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from geardyn import __version__
+from geardyn.errors import GeardynWarning
+from geardyn.faults import CRACK_LEVELS, PITTING_LEVELS
+from geardyn.io.results import json_default, write_atomic
+from geardyn.reproduction.reference_study import LADDER_LEVELS, SEED_TABLE1, SEED_TABLE4, STAGE1_MEAN_STIFFNESS
+from geardyn.reproduction.tables import (
+    fault_table,
+    groove_width_study,
+    iso_comparison,
+    ladder_fault,
+    response_tables,
+    sideband_rows,
+)
+from geardyn.train import Train
+
+__all__ = ["reproduce", "render_html", "SETTINGS", "STEPS"]
+
+SETTINGS = {
+    "quick": {"slices": 32, "positions": 128, "duration": 0.4, "transient": 0.1, "fe_positions": 5,
+              "fe_mesh": 0.2e-3, "fe_stages": [1]},
+    # 1.2 s (and 0.4 s) hold whole periods of the paper train's shaft and mesh frequencies (30, 12.5,
+    # 4.17, 750, 312.5 Hz: common period 1.2 s), so their lines fall on bins and leak nothing
+    "full": {"slices": 64, "positions": 256, "duration": 1.2, "transient": 0.3, "fe_positions": 9,
+             "fe_mesh": 0.1e-3, "fe_stages": [1, 2]},
+}
+
+
+@dataclass
+class _Run:
+    """State shared by the steps of one reproduction."""
+
+    train: Train
+    cfg: dict
+    results: dict
+    figures: dict = field(default_factory=dict)
+    runs: dict = field(default_factory=dict)
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+# --- steps ---------------------------------------------------------------------------------------
+def _table1(run: _Run) -> None:
+    rows = groove_width_study(run.train.stage(1), [0, 5, 10, 15], slices=run.cfg["slices"],
+                              positions=run.cfg["positions"])
+    run.results["table1"] = {"stage": "stage1", "rows": [r.to_dict() for r in rows]}
+
+
+def _iso(run: _Run) -> None:
+    rows = []
+    for st in run.train.stages:
+        k = st.mesh_stiffness(slices=run.cfg["slices"], positions=run.cfg["positions"], faults=())
+        rows.append({"stage": st.name, "mean_N_per_m": k.mean, "min_N_per_m": k.min, "max_N_per_m": k.max,
+                     "fluctuation_percent": k.fluctuation_percent, **iso_comparison(st, k).to_dict()})
+    run.results["iso"] = rows
+
+
+def _table3(run: _Run) -> None:
+    kw = dict(positions=run.cfg["positions"], slices=run.cfg["slices"])
+    run.results["table3"] = {
+        "stage": "stage1", "instant": "t1",
+        "rows": [r.to_dict() for r in fault_table(run.train.stage(1), instant="t1", **kw)],
+        "rows_max": [r.to_dict() for r in fault_table(run.train.stage(1), instant="max", **kw)]}
+
+
+def _tvms_figure(run: _Run) -> None:
+    from geardyn.plotting import plot_fault_ladder_stiffness
+
+    fig = plot_fault_ladder_stiffness(run.train.stage(1), {lv: ladder_fault(lv) for lv in ("10%", "50%", "70%")},
+                                      slices=run.cfg["slices"], positions=run.cfg["positions"] // 2)
+    run.figures["tvms"] = _png(fig)
+
+
+def _table4(run: _Run) -> None:
+    from geardyn.fe.check import fe_check, transverse_slice
+
+    rows = []
+    for k in run.cfg["fe_stages"]:
+        st = run.train.stage(k)
+        r = fe_check(transverse_slice(st.geometry.pinion), transverse_slice(st.geometry.gear), st.pinion_material,
+                     st.geometry.half_face_width, run.cfg["fe_positions"], run.cfg["fe_mesh"], crack_level=0.5)
+        rows.append({"stage": st.name, **r.summary()})
+    run.results["table4"] = {"rows": rows, "seed": SEED_TABLE4}
+
+
+def _healthy(run: _Run) -> None:
+    run.runs["healthy"] = run.train.simulate(run.cfg["duration"], run.cfg["transient"], faults={})
+
+
+def _ladder(run: _Run) -> None:
+    for level in LADDER_LEVELS[1:]:
+        for stage in (1, 2):
+            run.runs[(level, stage)] = run.train.simulate(run.cfg["duration"], run.cfg["transient"],
+                                                          faults={stage: ladder_fault(level)})
+    run.results.update(response_tables(run.runs))
+
+
+def _sidebands(run: _Run) -> None:
+    run.results["sidebands"] = sideband_rows(run.train, run.runs)
+
+
+def _figures(run: _Run) -> None:
+    from geardyn.plotting import plot_dte_responses, plot_severity
+
+    run.figures["response"] = _png(plot_dte_responses(run.train, run.runs))
+    run.figures["severity"] = _png(plot_severity(run.results["table8"]["rows"], LADDER_LEVELS))
+
+
+#: The reproduction, in order: (name shown in the progress and step times, step).
+STEPS: list[tuple[str, Callable[[_Run], None]]] = [
+    ("Table 1 (relief groove)", _table1),
+    ("ISO 6336-1", _iso),
+    ("Table 3 (faults)", _table3),
+    ("TVMS figure", _tvms_figure),
+    ("Table 4 (FE check)", _table4),
+    ("dynamics: healthy", _healthy),
+    ("dynamics: faulty ladder", _ladder),
+    ("sidebands", _sidebands),
+    ("figures", _figures),
+]
+
+
+def reproduce(out_dir="geardyn-report", quick: bool = False, progress: Callable[[float], None] | None = None) -> dict:
+    """Rebuild the reference study's tables and figures; write ``report.html`` and ``results.json``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output folder (created if missing).
+    quick : bool
+        Coarser grids and shorter simulations (under 3 minutes on two cores).
+    progress : callable, optional
+        Called with the fraction done, in ``[0, 1]``, after each step.
+
+    Returns
+    -------
+    dict
+        The contents of ``results.json``.
+    """
+    cfg = SETTINGS["quick" if quick else "full"]
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    run = _Run(Train.from_case("paper"), cfg,
+               {"geardyn_version": __version__, "mode": "quick" if quick else "full", "settings": dict(cfg)})
+    times = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)   # the Sainsot range warning, once per stage, is known
+        for i, (name, step) in enumerate(STEPS):
+            t0 = time.perf_counter()
+            step(run)
+            times[name] = time.perf_counter() - t0
+            if progress is not None:
+                progress((i + 1) / len(STEPS))
+    run.results["step_times_s"] = times
+    run.results["total_time_s"] = float(sum(times.values()))
+    write_atomic(out / "results.json", lambda p: p.write_text(json.dumps(run.results, indent=1,
+                                                                         default=json_default)))
+    write_atomic(out / "report.html", lambda p: p.write_text(render_html(run.results, run.figures),
+                                                             encoding="utf-8"))
+    return run.results
+
+
+# --- HTML ----------------------------------------------------------------------------------------
+def _fmt(v, digits=3):
+    if v is None:
+        return "–"
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return str(v)
+    if isinstance(v, (float, np.floating)):
+        return f"{v:.{digits}g}" if abs(v) < 1e4 else f"{v:.4g}"
+    return html.escape(str(v))
+
+
+def _table(headers, rows):
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
+    body = "".join("<tr>" + "".join(f"<td>{_fmt(c)}</td>" for c in r) + "</tr>" for r in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _diff(a, b):
+    return None if a is None or b in (None, 0) else (a - b) / b * 100
+
+
+def _img(figures: dict, key: str, alt: str) -> str:
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{figures[key]}">'
+
+
+def _summary(r: dict, figures: dict) -> str:
+    t4 = r["table4"]["rows"]
+    t8 = r["table8"]["rows"][-1]
+    return "<h2>Summary</h2>" + _table(
+        ["result", "reference study", "geardyn", "note"],
+        [["stage-1 mean mesh stiffness [10⁹ N/m]", STAGE1_MEAN_STIFFNESS, r["iso"][0]["mean_N_per_m"] / 1e9,
+          "geardyn is within 4 % of ISO 6336-1; the study's value is ~3.7 x both"],
+         ["ISO 6336-1 stage 1 [10⁹ N/m]", None, r["iso"][0]["iso_mesh_stiffness_N_per_m"] / 1e9, "independent check"],
+         ["stiffness drop, 70 % crack + severe pitting [%]", 17.6,
+          r["table3"]["rows"][-1]["coupled_reduction_percent"], "at t1 (the study's instant); see Table 3"],
+         ["sideband spacing stage 1 / stage 2 [Hz]", "30 / 12.5",
+          f"{_fmt(r['sidebands'][1]['spacing_Hz'])} / {_fmt(r['sidebands'][3]['spacing_Hz'])}",
+          "faulty pinion's shaft"],
+         ["stage 2 responds more than stage 1", "yes",
+          "yes" if t8["stage2_max_displacement_um"] > t8["stage1_max_displacement_um"] else "no", "70 % level"],
+         ["FE check: analytical vs FE mean", "+2.4 %", f"{_fmt(t4[0]['error_mean_percent']) if t4 else '–'} %",
+          "docs/fe-check.md explains the gap"]])
+
+
+def _table1_section(r: dict, figures: dict) -> str:
+    return ("<h2>Table 1 — relief-groove width</h2><p>Blank width fixed at 43 mm. A wider groove shortens both "
+            "toothed halves, so the stiffness must fall; the study's rising values cannot come from this geometry "
+            "(docs/theory.md §11).</p>" + _table(
+                ["L_t [mm]", "geardyn mean [10⁹ N/m]", "study mean [10⁹ N/m]", "difference [%]",
+                 "geardyn fluct. [%]", "study fluct. [%]"],
+                [[x["groove_width_mm"], x["mean_N_per_m"] / 1e9, SEED_TABLE1[x["groove_width_mm"]][0],
+                  _diff(x["mean_N_per_m"] / 1e9, SEED_TABLE1[x["groove_width_mm"]][0]), x["fluctuation_percent"],
+                  SEED_TABLE1[x["groove_width_mm"]][1]] for x in r["table1"]["rows"]]))
+
+
+def _iso_section(r: dict, figures: dict) -> str:
+    return "<h2>ISO 6336-1 beside the potential-energy result</h2>" + _table(
+        ["stage", "PE mean [10⁹ N/m]", "ISO [10⁹ N/m]", "PE / ISO (per unit width)", "fluctuation [%]"],
+        [[x["stage"], x["mean_N_per_m"] / 1e9, x["iso_mesh_stiffness_N_per_m"] / 1e9, x["pe_to_iso_ratio"],
+          x["fluctuation_percent"]] for x in r["iso"]])
+
+
+def _table3_section(r: dict, figures: dict) -> str:
+    pits = "".join(f"<li>{k}: {n} pits, radius {rad * 1e3:g} mm, depth {d * 1e3:g} mm</li>"
+                   for k, (n, rad, d) in PITTING_LEVELS.items())
+    return (f"<h2>Tables 2 and 3 — pitting levels and crack × pitting reductions</h2><p>Pitting levels (the "
+            f"study's Table 2), laid out on the pitch line and 2.5 R above it:</p><ul>{pits}</ul><p>Crack levels: "
+            f"{', '.join(f'{k} {v:.0%}' for k, v in CRACK_LEVELS.items())} of q_max. Reductions of the stage-1 "
+            "stiffness [%] at t1 (the faulty tooth's contact line meets the first pit); the study's values in "
+            "brackets. The influence ratios are Δ_P/Δ_T and Δ_C/Δ_T and need not sum to 100 %. The orderings the "
+            "study states hold (pitting dominates at the slight crack, the crack at 70 %); the magnitudes at t1 are "
+            "smaller, because the inclined contact line crosses one pit at a time. At the instant of the largest "
+            "drop (second table) they are close to the study's.</p>" + _table(
+                ["crack", "pitting", "pitting [%]", "crack [%]", "coupled [%]", "pit. infl. [%]", "crack infl. [%]",
+                 "case"],
+                [[x["crack"], x["pitting"],
+                  f"{x['pitting_reduction_percent']:.2f} ({x['seed_pitting_reduction_percent']})",
+                  f"{x['crack_reduction_percent']:.2f} ({x['seed_crack_reduction_percent']})",
+                  f"{x['coupled_reduction_percent']:.2f} ({x['seed_coupled_reduction_percent']})",
+                  f"{x['pitting_influence_percent']:.1f} ({x['seed_pitting_influence_percent']})",
+                  f"{x['crack_influence_percent']:.1f} ({x['seed_crack_influence_percent']})",
+                  x["coupling_case"]] for x in r["table3"]["rows"]])
+            + "<p>At the instant of the largest coupled drop:</p>" + _table(
+                ["crack", "pitting", "pitting [%]", "crack [%]", "coupled [%]"],
+                [[x["crack"], x["pitting"], x["pitting_reduction_percent"], x["crack_reduction_percent"],
+                  x["coupled_reduction_percent"]] for x in r["table3"]["rows_max"]]))
+
+
+def _tvms_section(r: dict, figures: dict) -> str:
+    return "<h2>TVMS, healthy and faulty</h2>" + _img(figures, "tvms", "stage-1 TVMS over one pinion revolution, "
+                                                      "healthy and with three coupled faults")
+
+
+def _table4_section(r: dict, figures: dict) -> str:
+    rows = r["table4"]["rows"]
+    return ("<h2>Table 4 — analytical against finite element</h2><p>One transverse slice, gmsh + scikit-fem, "
+            "plane strain; the same linear Hertz term in both. <b>The two do not agree within 5 %</b>: the "
+            "Sainsot foundation term is far outside its fitted range for the study's thin-rimmed pinion, and "
+            "the FE root fillet adds material (docs/fe-check.md). The study's 2.4 % is for a stiffness ~3.7 x "
+            "this geometry's. Stiffness in 10⁹ N/m.</p>" + _table(
+                ["stage", "analytical mean [10⁹ N/m]", "FE mean [10⁹ N/m]", "error mean [%]",
+                 "analytical min [10⁹ N/m]", "FE min [10⁹ N/m]", "error min [%]",
+                 "50 % crack reduction analytical / FE [%]", "mesh [mm]", "triangles"],
+                [[x["stage"], x["analytical_mean_N_per_m"] / 1e9, x["fe_mean_N_per_m"] / 1e9,
+                  x["error_mean_percent"], x["analytical_min_N_per_m"] / 1e9, x["fe_min_N_per_m"] / 1e9,
+                  x["error_min_percent"],
+                  f"{x.get('reduction_analytical_percent', 0):.2f} / {x.get('reduction_fe_percent', 0):.2f}",
+                  x["mesh_size_mm"], x["elements"]] for x in rows]
+                + [["reference study", 2.98, 2.91, 2.4, 2.54, 2.49, None, None, None, None]]))
+
+
+def _response_section(r: dict, figures: dict) -> str:
+    return ("<h2>Tables 7 and 8 — response against coupling level</h2><p>The fault (crack with the pitting of the "
+            "same rank) sits on the pinion of the stage whose response is shown. The study's \"gear pair vibrates "
+            "between −37.3 and −36.3 µm\" is a relative mesh displacement, so geardyn compares its dynamic "
+            "transmission error (Table 7: half its peak-to-peak; Table 8: its largest deviation from the mean; "
+            "the bodies' own y displacements are in <code>geardyn simulate --json</code>). The study's absolute "
+            "amplitudes depend on damping, transmission error and supports it does not give, and its healthy static "
+            "deflection (−37 µm) is inconsistent with any stiffness here (docs/theory.md §11), so only the trends "
+            "compare: growth with severity, stage 2 above stage 1.</p>" + _table(
+                ["level", "stage-1 amplitude [µm]", "study [µm]", "increase [%]", "stage-2 amplitude [µm]",
+                 "study [µm]", "increase [%]"],
+                [[x["level"], x["stage1_amplitude_um"], x["seed_stage1_amplitude_um"], x["stage1_increase_percent"],
+                  x["stage2_amplitude_um"], x["seed_stage2_amplitude_um"], x["stage2_increase_percent"]]
+                 for x in r["table7"]["rows"]])
+            + _table(["level", "stage-1 max [µm]", "study [µm]", "stage-2 max [µm]", "study [µm]"],
+                     [[x["level"], x["stage1_max_displacement_um"], x["seed_stage1_max_displacement_um"],
+                       x["stage2_max_displacement_um"], x["seed_stage2_max_displacement_um"]]
+                      for x in r["table8"]["rows"]])
+            + _img(figures, "severity", "largest DTE deviation against coupling level, geardyn and the study"))
+
+
+def _table9_section(r: dict, figures: dict) -> str:
+    return ("<h2>Table 9 — model against the study's experiment</h2><p>geardyn has no test rig: its stage-2 "
+            "maximum displacement stands beside the study's measured values. The difference is dominated by the "
+            "study's unreproducible absolute level; <code>geardyn compare</code> builds this table from real "
+            "measurements.</p>" + _table(
+                ["level", "geardyn [µm]", "study theory [µm]", "study experiment [µm]", "geardyn vs experiment [%]",
+                 "study error [%]"],
+                [[x["level"], x["model_um"], x["seed_theoretical_um"], x["seed_experimental_um"],
+                  x["error_vs_seed_experiment_percent"], x["seed_error_percent"]] for x in r["table9"]["rows"]]))
+
+
+def _sideband_section(r: dict, figures: dict) -> str:
+    return ("<h2>Sidebands</h2><p>Spacing found among the shaft frequencies (30, 12.5, 4.17 Hz) around the mesh "
+            "frequency of the DTE spectrum; count = orders above both 10 × the band's noise floor and −60 dB of "
+            "the carrier.</p>" + _table(
+                ["stage", "case", "f_m [Hz]", "spacing [Hz]", "study spacing [Hz]", "orders", "first-order [µm]",
+                 "carrier [µm]"],
+                [[x["stage"], x["case"], x["mesh_frequency_Hz"], x["spacing_Hz"], x["seed_spacing_Hz"], x["count"],
+                  " / ".join(f"{v:.3g}" for v in x["first_order_um"]), x["carrier_um"]] for x in r["sidebands"]])
+            + _img(figures, "response", "DTE time traces and spectra of both stages, healthy and 70 % fault"))
+
+
+#: The report's sections, in order; each renders from the results and the figures.
+SECTIONS = [_summary, _table1_section, _iso_section, _table3_section, _tvms_section, _table4_section,
+            _response_section, _table9_section, _sideband_section]
+
+_STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}
+table{border-collapse:collapse;margin:0.6em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px;
+text-align:right}th{background:#eee}img{max-width:100%;display:block;margin:0.8em 0}"""
+
+# Counts console errors and decoded figures for the headless-browser test.
+_SCRIPT_HEAD = """(function () {
+  var errors = 0;
+  function count() { errors++; document.body.setAttribute("data-console-errors", String(errors)); }
+  window.addEventListener("error", count);
+  var original = console.error;
+  console.error = function () { count(); return original.apply(console, arguments); };
+})();"""
+_SCRIPT_TAIL = """window.addEventListener("load", function () {
+  var imgs = document.images, ok = 0;
+  for (var i = 0; i < imgs.length; i++) { if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++; }
+  document.body.setAttribute("data-figures-ok", String(ok));
+  document.body.setAttribute("data-figures-total", String(imgs.length));
+});"""
+
+
+def render_html(r: dict, figures: dict) -> str:
+    """The self-contained report page from ``results.json``'s contents and the base64 PNG figures."""
+    body = "".join(section(r, figures) for section in SECTIONS)
+    times = _table(["step", "wall time [s]"], [[k, v] for k, v in r["step_times_s"].items()])
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>geardyn: the reference study rebuilt</title>
+<style>{_STYLE}</style></head>
+<body data-figures-ok="0" data-figures-total="0" data-console-errors="0">
+<script>{_SCRIPT_HEAD}</script>
+<h1>The reference study rebuilt with geardyn {html.escape(__version__)}</h1>
+<p>Two-stage herringbone (double-helical) gear train with tooth-root cracks and surface pitting. The study calls the
+gears "miter gears"; they are herringbone gears. Every geardyn number sits beside the study's. Where they differ, a
+sentence says why; docs/theory.md lists the study's known inconsistencies. Mode: {html.escape(r["mode"])};
+total time {r["total_time_s"]:.1f} s.</p>
+{body}
+<h2>Step times</h2>{times}
+<script>{_SCRIPT_TAIL}</script>
+</body></html>
+"""
