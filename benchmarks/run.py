@@ -136,9 +136,9 @@ def bench_dynamics() -> dict:
     from scipy.integrate import solve_ivp
 
     import geardyn
-    from geardyn.dynamics.integrators import _args, compile_model, first_order_eigenvalues, integrate, \
-        reference_rhs, rhs_floor
-    from geardyn.dynamics.reduced import integrate_reduced
+    from geardyn.dynamics.integrators import compile_model, first_order_eigenvalues, integrate, reference_rhs
+    from geardyn.dynamics.kernels import rhs_floor
+    from geardyn.dynamics.reduced import integrate_reduced, reduce_model
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", geardyn.GeardynWarning)
@@ -147,25 +147,33 @@ def bench_dynamics() -> dict:
     integrate(model, 0.01, 20000.0)                              # compile (or load the cache)
     integrate(model, 0.01, 20000.0, method="dopri54")
     integrate_reduced(model, 0.01, 20000.0, 20e3)
-    rk4 = {}
+    out = {}
 
-    def run_rk4():
-        rk4.update(integrate(model, 1.0, 20000.0))
+    def run(key, func):
+        def call():
+            out[key] = func()
+        return call
 
-    t_rk4 = best_of(run_rk4, repeats=3)
-    steps = rk4["steps"]
+    t_rk4 = best_of(run("rk4", lambda: integrate(model, 1.0, 20000.0)), repeats=3)
+    steps = out["rk4"].steps
 
-    cm = compile_model(model)
+    def floor_of(compiled, size, dt):
+        """Right-hand-side cost of one RK4 step (four calls at the step's times) on a fixed state [s]."""
+        y = np.zeros(size)
+        y[: size // 2] = 1e-9
+        buffers = (np.empty(size), np.empty(len(model.meshes)), np.empty(len(model.meshes)))
+        rhs_floor(10, dt, y, *buffers, compiled)
+        n_steps = 100000
+        return best_of(lambda: rhs_floor(n_steps, dt, y, *buffers, compiled), repeats=3) / n_steps
+
+    t_step = floor_of(compile_model(model), 2 * model.n_dof, out["rk4"].dt)
     y0 = np.concatenate([model.static_solution(), np.zeros(model.n_dof)])
-    buffers = (np.empty(y0.size), np.empty(len(model.meshes)), np.empty(len(model.meshes)), np.empty(model.n_dof))
-    rhs_floor(10, y0, *buffers, *_args(cm))
-    n_calls = 400000
-    t_rhs = best_of(lambda: rhs_floor(n_calls, y0, *buffers, *_args(cm)), repeats=3) / n_calls
-    floor = 4 * steps * t_rhs
-    dop = {}
-    t_dop = best_of(lambda: dop.update(integrate(model, 1.0, 20000.0, method="dopri54", rtol=1e-6)), repeats=2)
-    red = {}
-    t_red = best_of(lambda: red.update(integrate_reduced(model, 1.0, 20000.0, 20e3)), repeats=3)
+    floor = steps * t_step
+    t_dop = best_of(run("dop", lambda: integrate(model, 1.0, 20000.0, method="dopri54", rtol=1e-6)), repeats=2)
+    t_red = best_of(run("red", lambda: integrate_reduced(model, 1.0, 20000.0, 20e3)), repeats=3)
+    reduced = reduce_model(model, 20e3)[0]
+    t_step_red = floor_of(reduced, 2 * reduced.lam.size, out["red"].dt)
+    rk4, dop, red = out["rk4"], out["dop"], out["red"]
     # baseline: solve_ivp RK45 with the NumPy right-hand side, same tolerances as dopri54, over a
     # shorter span scaled to 1 s (its cost per simulated second is constant after the start)
     span = 0.02
@@ -181,12 +189,13 @@ def bench_dynamics() -> dict:
         "title": "1.0 s of the 48-DOF paper train, healthy, output at 20 kHz (one thread, after compilation)",
         "rows": [
             ("RK4, full model at its stability/accuracy step", f"{t_rk4:.2f} s",
-             f"{steps} steps of {rk4['dt'] * 1e6:.2f} us; target <= 1.0 s"),
+             f"{steps} steps of {rk4.dt * 1e6:.2f} us; target <= 1.0 s"),
             ("floor: steps x 4 x cheapest right-hand side", f"{floor:.2f} s",
-             f"one RHS {t_rhs * 1e9:.0f} ns; RK4 / floor = {t_rk4 / floor:.2f} (target within 3x)"),
+             f"four RHS calls per step {t_step * 1e9:.0f} ns; RK4 / floor = {t_rk4 / floor:.2f} (target within 1.2x)"),
             ("reduced model (modes below 20 kHz, static correction)", f"{t_red:.2f} s",
-             f"{red['modes_kept']} of {model.n_dof} modes, step {red['dt'] * 1e6:.1f} us; target <= 0.3 s"),
-            ("adaptive Dormand-Prince 5(4), rtol 1e-6", f"{t_dop:.2f} s", f"{dop['steps']} steps; target <= 3 s"),
+             f"{red.modes_kept} of {model.n_dof} modes, step {red.dt * 1e6:.1f} us, four RHS calls "
+             f"{t_step_red * 1e9:.0f} ns; reduced / full RK4 = {t_red / t_rk4:.2f} (target <= 0.5)"),
+            ("adaptive Dormand-Prince 5(4), rtol 1e-6", f"{t_dop:.2f} s", f"{dop.steps} steps; target <= 3 s"),
             ("baseline: solve_ivp RK45, NumPy RHS, rtol 1e-6", f"{t_ivp:.1f} s",
              f"measured over {span} s, scaled to 1 s"),
             ("speed-up: RK45 baseline / Dormand-Prince (same tolerance)", f"{t_ivp / t_dop:.0f}x", "target >= 50x"),

@@ -83,11 +83,12 @@ def compile_model(model: DynamicModel, contact_loss: bool = False) -> kernels.Fu
     C = model.structural_damping.tocsr()
     K.eliminate_zeros()          # shafts and spur meshes leave structural zeros: skip them per step
     C.eliminate_zeros()
+    exc, exc_time = kernels.excitation_buffers(len(model.meshes))
     return kernels.FullModel(
         minv=1.0 / model.mass, force=model.torque.astype(float),
         K_ptr=K.indptr.astype(np.int64), K_idx=K.indices.astype(np.int64), K_val=K.data.astype(float),
         C_ptr=C.indptr.astype(np.int64), C_idx=C.indices.astype(np.int64), C_val=C.data.astype(float),
-        mesh=mesh_arrays(model, contact_loss), work=np.empty(model.n_dof),
+        mesh=mesh_arrays(model, contact_loss), work=np.empty(model.n_dof), exc=exc, exc_time=exc_time,
     )
 
 
@@ -104,13 +105,13 @@ def reference_rhs(model: DynamicModel, contact_loss: bool = False):
         q, v = y[:n], y[n:]
         f = model.torque - K @ q - C @ v
         for m in meshes:
-            e, de = transmission_error(t, ms.te_mean[m], ms.te_amp[m], ms.te_phase[m], ms.te_omega[m])
+            e, de = transmission_error(t, m, ms.te_mean[m], ms.te_amp, ms.te_phase, ms.te_omega[m])
             i0, i1, w = table_position(t, ms.speed[m], ms.period[m], ms.size[m])
             d = ms.grad[m] @ q[ms.dofs[m]] - e
             dd = ms.grad[m] @ v[ms.dofs[m]] - de
             b = ms.backlash[m]
             fd = d - b if d > b else (d + b if d < -b else 0.0)
-            F = 0.0 if contact_loss and d <= b else table_value(ms.table[m], i0, i1, w) * fd + ms.damp[m] * dd
+            F = 0.0 if contact_loss and d <= b else table_value(ms.table, m, i0, i1, w) * fd + ms.damp[m] * dd
             contrib = -F * ms.grad[m]
             if ms.has_friction:
                 contrib = contrib + F * (ms.friction[m, i0] * (1 - w) + ms.friction[m, i1] * w)

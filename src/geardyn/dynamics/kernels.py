@@ -22,9 +22,9 @@ import numpy as np
 from numba.core import types
 from numba.extending import overload
 
-from geardyn.dynamics.excitation import table_position, table_value, transmission_error
+from geardyn.dynamics.excitation import FASTMATH, table_position, table_value, transmission_error
 
-__all__ = ["MeshArrays", "FullModel", "ReducedModel", "rhs", "rk4", "dopri54", "rhs_floor", "mesh_outputs", "evaluate",
+__all__ = ["MeshArrays", "FullModel", "ReducedModel", "excitation_at", "excitation_buffers", "rhs", "rk4", "dopri54", "rhs_floor", "mesh_outputs", "evaluate",
            "DOPRI_TABLEAU"]
 
 MeshArrays = namedtuple("MeshArrays", [
@@ -52,6 +52,8 @@ FullModel = namedtuple("FullModel", [
     "C_ptr", "C_idx", "C_val",   # structural damping, CSR
     "mesh",        # MeshArrays
     "work",        # (n,) scratch: the generalised force
+    "exc",         # (M, 6) the excitation at exc_time[0]: e, de/dt, i0, i1, w, k
+    "exc_time",    # (1,) time of exc [s] (NaN: none yet)
 ])
 
 ReducedModel = namedtuple("ReducedModel", [
@@ -66,10 +68,17 @@ ReducedModel = namedtuple("ReducedModel", [
     "mesh",        # MeshArrays
     "work",        # (7, M) scratch
     "lhs",         # (M, M) scratch
+    "exc",         # (M, 6) as FullModel.exc
+    "exc_time",    # (1,)
 ])
 
 
-@nb.njit(cache=True)
+def excitation_buffers(meshes: int):
+    """``(exc, exc_time)`` scratch of a model with ``meshes`` meshes (see :func:`excitation_at`)."""
+    return np.zeros((meshes, 6)), np.full(1, np.nan)
+
+
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def mesh_force(k, d, dd, damping, backlash, contact_loss):
     """Mesh force ``k f(delta) + c delta'`` [N]; ``f`` is the backlash dead band, and the force is
     zero when ``contact_loss`` is set and the teeth are apart (``delta <= b``)."""
@@ -84,47 +93,70 @@ def mesh_force(k, d, dd, damping, backlash, contact_loss):
     return k * fd + damping * dd
 
 
-@nb.njit(cache=True)
-def _excitation(t, ms, m):
-    """(e, de/dt, table position i0, i1, w, stiffness k) of mesh ``m`` at time ``t``."""
-    e, de = transmission_error(t, ms.te_mean[m], ms.te_amp[m], ms.te_phase[m], ms.te_omega[m])
-    i0, i1, w = table_position(t, ms.speed[m], ms.period[m], ms.size[m])
-    return e, de, i0, i1, w, table_value(ms.table[m], i0, i1, w)
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+def excitation_at(t, ms, exc, exc_time):
+    """Fill ``exc`` with every mesh's excitation at time ``t`` [s], unless it already holds time ``t``.
+
+    RK4 evaluates its two middle stages at the same time, and its last stage at the next step's
+    first: caching the last time halves the transcendental calls without changing a bit.
+    """
+    if exc_time[0] == t:
+        return
+    te_mean, te_amp, te_phase, te_omega = ms.te_mean, ms.te_amp, ms.te_phase, ms.te_omega
+    table, size, period, speed = ms.table, ms.size, ms.period, ms.speed
+    for m in range(exc.shape[0]):
+        e, de = transmission_error(t, m, te_mean[m], te_amp, te_phase, te_omega[m])
+        i0, i1, w = table_position(t, speed[m], period[m], size[m])
+        exc[m, 0] = e
+        exc[m, 1] = de
+        exc[m, 2] = i0
+        exc[m, 3] = i1
+        exc[m, 4] = w
+        exc[m, 5] = table_value(table, m, i0, i1, w)
+    exc_time[0] = t
 
 
-@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def _full_rhs(t, y, dy, delta_out, force_out, model):
-    n = model.minv.size
+    # Unpack into locals first: the compiler then keeps the array pointers in registers (read
+    # through the tuple inside the loops, they are reloaded after every store).
+    minv, force, f = model.minv, model.force, model.work
+    K_ptr, K_idx, K_val = model.K_ptr, model.K_idx, model.K_val
+    C_ptr, C_idx, C_val = model.C_ptr, model.C_idx, model.C_val
     ms = model.mesh
-    f = model.work
+    dofs, grad, friction, damp, backlash = ms.dofs, ms.grad, ms.friction, ms.damp, ms.backlash
+    has_friction, contact_loss = ms.has_friction, ms.contact_loss
+    exc = model.exc
+    excitation_at(t, ms, exc, model.exc_time)
+    n = minv.size
     for i in range(n):
         dy[i] = y[n + i]
     for i in range(n):
-        acc = model.force[i]
-        for p in range(model.K_ptr[i], model.K_ptr[i + 1]):
-            acc -= model.K_val[p] * y[model.K_idx[p]]
-        for p in range(model.C_ptr[i], model.C_ptr[i + 1]):
-            acc -= model.C_val[p] * y[n + model.C_idx[p]]
+        acc = force[i]
+        for p in range(K_ptr[i], K_ptr[i + 1]):
+            acc -= K_val[p] * y[K_idx[p]]
+        for p in range(C_ptr[i], C_ptr[i + 1]):
+            acc -= C_val[p] * y[n + C_idx[p]]
         f[i] = acc
-    for m in range(ms.dofs.shape[0]):
+    for m in range(dofs.shape[0]):
         d = 0.0
         dd = 0.0
         for j in range(12):
-            d += ms.grad[m, j] * y[ms.dofs[m, j]]
-            dd += ms.grad[m, j] * y[n + ms.dofs[m, j]]
-        e, de, i0, i1, w, k = _excitation(t, ms, m)
-        d -= e
-        dd -= de
-        F = mesh_force(k, d, dd, ms.damp[m], ms.backlash[m], ms.contact_loss)
+            d += grad[m, j] * y[dofs[m, j]]
+            dd += grad[m, j] * y[n + dofs[m, j]]
+        d -= exc[m, 0]
+        dd -= exc[m, 1]
+        F = mesh_force(exc[m, 5], d, dd, damp[m], backlash[m], contact_loss)
         delta_out[m] = d
         force_out[m] = F
         for j in range(12):
-            f[ms.dofs[m, j]] -= F * ms.grad[m, j]
-        if ms.has_friction:
+            f[dofs[m, j]] -= F * grad[m, j]
+        if has_friction:
+            i0, i1, w = int(exc[m, 2]), int(exc[m, 3]), exc[m, 4]
             for j in range(12):
-                f[ms.dofs[m, j]] += F * (ms.friction[m, i0, j] * (1.0 - w) + ms.friction[m, i1, j] * w)
+                f[dofs[m, j]] += F * (friction[m, i0, j] * (1.0 - w) + friction[m, i1, j] * w)
     for i in range(n):
-        dy[n + i] = f[i] * model.minv[i]
+        dy[n + i] = f[i] * minv[i]
 
 
 @nb.njit(cache=True)
@@ -152,44 +184,47 @@ def _solve_small(a, b, x):
         x[r] = acc / a[r, r]
 
 
-@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def _reduced_rhs(t, y, dy, delta_out, force_out, model):
-    r = model.lam.size
-    nm = model.kbar.size
+    lam, D, PhiF0, PhiGt, A, B, s0, kbar = (model.lam, model.D, model.PhiF0, model.PhiGt, model.A, model.B,
+                                            model.s0, model.kbar)
     ms = model.mesh
-    e, de, k, rhs_, w_e, delta, p = (model.work[0], model.work[1], model.work[2], model.work[3], model.work[4],
-                                     model.work[5], model.work[6])
-    lhs = model.lhs
+    damp = ms.damp
+    work, lhs, exc = model.work, model.lhs, model.exc
+    excitation_at(t, ms, exc, model.exc_time)
+    r = lam.size
+    nm = kbar.size
+    e, de, k, rhs_, w_e, delta, p = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     for m in range(nm):
-        e[m], de[m], _, _, _, k[m] = _excitation(t, ms, m)
+        e[m], de[m], k[m] = exc[m, 0], exc[m, 1], exc[m, 5]
     # solve [I - B diag(kbar - k)] delta = A eta + s0 + B (kbar e + c de) - e
     for m in range(nm):
-        w_e[m] = model.kbar[m] * e[m] + ms.damp[m] * de[m]
+        w_e[m] = kbar[m] * e[m] + damp[m] * de[m]
     for i in range(nm):
-        acc = model.s0[i] - e[i]
+        acc = s0[i] - e[i]
         for j in range(r):
-            acc += model.A[i, j] * y[j]
+            acc += A[i, j] * y[j]
         for j in range(nm):
-            acc += model.B[i, j] * w_e[j]
-            lhs[i, j] = (1.0 if i == j else 0.0) - model.B[i, j] * (model.kbar[j] - k[j])
+            acc += B[i, j] * w_e[j]
+            lhs[i, j] = (1.0 if i == j else 0.0) - B[i, j] * (kbar[j] - k[j])
         rhs_[i] = acc
     _solve_small(lhs, rhs_, delta)
     for m in range(nm):
-        p[m] = (model.kbar[m] - k[m]) * delta[m] + w_e[m]
+        p[m] = (kbar[m] - k[m]) * delta[m] + w_e[m]
     for i in range(r):
         dy[i] = y[r + i]
-        acc = model.PhiF0[i] - model.lam[i] * y[i]
+        acc = PhiF0[i] - lam[i] * y[i]
         for j in range(r):
-            acc -= model.D[i, j] * y[r + j]
+            acc -= D[i, j] * y[r + j]
         for j in range(nm):
-            acc += model.PhiGt[i, j] * p[j]
+            acc += PhiGt[i, j] * p[j]
         dy[r + i] = acc
     for m in range(nm):
         dd = -de[m]
         for j in range(r):
-            dd += model.A[m, j] * y[r + j]
+            dd += A[m, j] * y[r + j]
         delta_out[m] = delta[m]
-        force_out[m] = mesh_force(k[m], delta[m], dd, ms.damp[m], 0.0, False)
+        force_out[m] = mesh_force(k[m], delta[m], dd, damp[m], 0.0, False)
 
 
 def rhs(t, y, dy, delta_out, force_out, model):
@@ -201,7 +236,7 @@ def rhs(t, y, dy, delta_out, force_out, model):
     raise NotImplementedError("geardyn.dynamics.kernels.rhs is called from compiled code only")
 
 
-@overload(rhs, jit_options={"cache": True})
+@overload(rhs, inline="always", jit_options={"cache": True})
 def _rhs_dispatch(t, y, dy, delta_out, force_out, model):
     if isinstance(model, types.BaseNamedTuple) and model.instance_class is FullModel:
         def full(t, y, dy, delta_out, force_out, model):
@@ -215,10 +250,16 @@ def _rhs_dispatch(t, y, dy, delta_out, force_out, model):
 
 
 @nb.njit(cache=True)
-def rhs_floor(n_calls, y, dy, delta_out, force_out, model):
-    """Call the right-hand side ``n_calls`` times in a compiled loop (the cost floor of a step)."""
-    for i in range(n_calls):
-        rhs(i * 1e-7, y, dy, delta_out, force_out, model)
+def rhs_floor(n_steps, dt, y, dy, delta_out, force_out, model):
+    """The right-hand-side calls of ``n_steps`` RK4 steps of size ``dt`` [s], at their four times,
+    on a fixed state: the cost floor of :func:`rk4` (everything but the state updates)."""
+    t = 0.0
+    for _ in range(n_steps):
+        rhs(t, y, dy, delta_out, force_out, model)
+        rhs(t + 0.5 * dt, y, dy, delta_out, force_out, model)
+        rhs(t + 0.5 * dt, y, dy, delta_out, force_out, model)
+        rhs(t + dt, y, dy, delta_out, force_out, model)
+        t += dt
 
 
 @nb.njit(cache=True)
@@ -253,7 +294,7 @@ def diverged(y, limit):
     return -1
 
 
-@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+@nb.njit(cache=True, fastmath=FASTMATH)
 def rk4(t0, y0, dt, steps_per_sample, n_samples, limit, model):
     """Classical fixed-step RK4 from ``(t0, y0)``, sampled every ``steps_per_sample`` steps.
 
@@ -320,7 +361,7 @@ DOPRI_TABLEAU = (
 )
 
 
-@nb.njit(cache=True, fastmath={'contract', 'arcp', 'reassoc'})
+@nb.njit(cache=True, fastmath=FASTMATH)
 def dopri54(t0, y0, h0, dt_out, n_samples, rtol, atol, h_max, limit, Cc, A, Bw, Ew, model):
     """Adaptive Dormand-Prince 5(4) with FSAL, sampled every ``dt_out`` [s].
 

@@ -57,10 +57,11 @@ def reduce_model(model: DynamicModel, modes_below: float):
     G = model.gradient_matrix()
     F0 = model.torque.astype(float)
     nm = len(model.meshes)
+    exc, exc_time = kernels.excitation_buffers(nm)
     reduced = kernels.ReducedModel(
         lam=lam, D=Phi.T @ model.damping_matrix() @ Phi, PhiF0=Phi.T @ F0, PhiGt=Phi.T @ G.T, A=G @ Phi,
         B=G @ R @ G.T, s0=G @ R @ F0, kbar=np.array([m.mean_stiffness for m in model.meshes]),
-        mesh=mesh_arrays(model), work=np.empty((7, nm)), lhs=np.empty((nm, nm)))
+        mesh=mesh_arrays(model), work=np.empty((7, nm)), lhs=np.empty((nm, nm)), exc=exc, exc_time=exc_time)
     return reduced, Phi, R
 
 
@@ -120,6 +121,6 @@ def integrate_reduced(model: DynamicModel, duration: float, sample_rate: float, 
     k_t = np.stack([table_series(time, m.stiffness_table, m.pinion_speed, m.table_period) for m in model.meshes],
                    axis=1)
     p = (red.kbar - k_t) * d + red.kbar * e   # e' term omitted in the output's static part (damping of dropped modes)
-    q = eta @ Phi.T + (F0[None, :] + p @ G) @ R.T
+    q = eta @ Phi.T + (R @ F0)[None, :] + p @ (G @ R.T)
     return TimeResponse(time, q, d, f, y, f"reduced<{modes_below:g}Hz", h, per * (n_transient + n_record), wall,
                         modes_kept=int(r))
