@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 import pytest
 
 from geardyn.cli import main
@@ -81,7 +83,7 @@ def test_revolution_csv_and_plot(tmp_path, capsys):
     assert png.read_bytes()[:4] == b"\x89PNG"
 
 
-def test_faults_table_json(capsys):
+def test_faults_table_json(capsys, paper):
     assert main(["faults", "table", "paper", "--stage", "1", "--json", "--slices", "16", "--positions", "64"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["rows"]) == 16
@@ -89,6 +91,25 @@ def test_faults_table_json(capsys):
     for key in ("pitting_reduction_percent", "crack_reduction_percent", "coupled_reduction_percent",
                 "pitting_influence_percent", "crack_influence_percent", "seed_coupled_reduction_percent"):
         assert key in row
-    # the influence ratios are defined as Delta_P / Delta_T and Delta_C / Delta_T (MODEL.md §7.5)
-    assert row["pitting_influence_percent"] == pytest.approx(
-        row["pitting_reduction_percent"] / row["coupled_reduction_percent"] * 100, rel=1e-12)
+    # Independent of the table code: the three reductions at instant t1, recomputed here from the
+    # stage's TVMS with each fault alone. The instant t1 (the faulty tooth's contact reaching the
+    # first pit) is found from the pit layout; both sides evaluate the same angle, so they agree to
+    # round-off (1e-9 relative).
+    from geardyn.faults import RootCrack, ToothFault
+    from geardyn.reproduction.tables import fault_instants
+
+    stage = paper.stage(1)
+    pits = ToothFault("pinion", 0, (0,), None, row["pitting"])
+    t1 = np.array([fault_instants(stage, pits)[0]])
+    k_h = stage.mesh_stiffness(slices=16, pinion_angle=t1, faults=()).total[0]
+
+    def drop(fault):
+        return (k_h - stage.mesh_stiffness(slices=16, pinion_angle=t1, faults=[fault]).total[0]) / k_h * 100
+
+    crack = RootCrack(row["crack_percent"] / 100)
+    d_p, d_c = drop(pits), drop(ToothFault("pinion", 0, (0,), crack))
+    d_t = drop(ToothFault("pinion", 0, (0,), crack, row["pitting"]))
+    assert row["pitting_reduction_percent"] == pytest.approx(d_p, rel=1e-9)
+    assert row["crack_reduction_percent"] == pytest.approx(d_c, rel=1e-9)
+    assert row["coupled_reduction_percent"] == pytest.approx(d_t, rel=1e-9)
+    assert row["pitting_influence_percent"] == pytest.approx(d_p / d_t * 100, rel=1e-9)

@@ -102,8 +102,15 @@ def test_stiffness_json_keys(capsys):
                 "iso_c_gamma_alpha_N_per_mm_um", "iso_mesh_stiffness_N_per_m"):
         assert key in out
     assert out["mesh_frequency_Hz"] == pytest.approx(750.0, rel=1e-12)  # 25 teeth x 30 Hz, exact
-    assert out["fluctuation_percent"] == pytest.approx(
-        (out["max_N_per_m"] - out["min_N_per_m"]) / out["mean_N_per_m"] * 100, rel=1e-12)
+    # contact ratios against the closed forms of Niemann & Winter, written out here from the case's
+    # data (m_n = 2 mm, a_n = 20 deg, beta = 15 deg, z = 25/60, b = (43 - 3)/2 mm): exact to round-off
+    m_n, a_n, beta, b = 2.0, np.deg2rad(20), np.deg2rad(15), 20.0
+    a_t = np.arctan(np.tan(a_n) / np.cos(beta))
+    r1, r2 = 25 * m_n / np.cos(beta) / 2, 60 * m_n / np.cos(beta) / 2
+    rb1, rb2 = r1 * np.cos(a_t), r2 * np.cos(a_t)
+    g_alpha = np.sqrt((r1 + m_n) ** 2 - rb1**2) + np.sqrt((r2 + m_n) ** 2 - rb2**2) - (r1 + r2) * np.sin(a_t)
+    assert out["eps_alpha"] == pytest.approx(g_alpha / (2 * np.pi * rb1 / 25), rel=1e-12)
+    assert out["eps_beta"] == pytest.approx(b * np.sin(beta) / (np.pi * m_n), rel=1e-12)
     # the ISO value is converted to the same (normal, whole-stage) basis: within the +-15 % band
     assert 0.85 < out["mean_N_per_m"] / out["iso_mesh_stiffness_N_per_m"] < 1.15
 
@@ -120,6 +127,23 @@ def test_stiffness_csv_and_plot(tmp_path, capsys):
     assert float(first["k_N_per_m"]) == pytest.approx(float(first["k_left_N_per_m"]) + float(first["k_right_N_per_m"]))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_statistics_do_not_depend_on_plot_and_describe_the_curve(tmp_path, capsys):
+    # The JSON statistics summarise the curve the CSV holds (computed here from the raw column,
+    # not by the code's summary), over the window the text names, whether or not --plot is given.
+    csv_path = tmp_path / "k.csv"
+    args = ["stiffness", "paper", "--stage", "1", "--slices", "16", "--positions", "32", "--crack", "50", "--json"]
+    assert main(args + ["--csv", str(csv_path)]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert main(args + ["--plot", str(tmp_path / "k.png")]) == 0
+    plotted = json.loads(capsys.readouterr().out)
+    assert plain == plotted and plain["window"] == "one mesh period"
+    with open(csv_path) as fh:
+        k = np.array([float(r["k_N_per_m"]) for r in csv.DictReader(fh)])
+    assert k.size == 32
+    assert plain["mean_N_per_m"] == pytest.approx(k.mean(), rel=1e-12)
+    assert plain["fluctuation_percent"] == pytest.approx((k.max() - k.min()) / k.mean() * 100, rel=1e-9)
 
 
 def test_groove_width_study_falls_with_width(capsys):

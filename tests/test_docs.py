@@ -31,6 +31,34 @@ def test_console_example(command, expected, capsys):
     assert capsys.readouterr().out.rstrip("\n") == expected
 
 
+def test_readme_numbers_against_independent_references():
+    # The console example is regenerated from the code, so it cannot check the code. Its numbers
+    # are checked here against references the code did not produce: the mesh frequency z_1 n / 60,
+    # the contact ratios of Niemann & Winter written out for the paper case (m_n 2 mm, a_n 20 deg,
+    # beta 15 deg, z 25/60, b 20 mm per half), and ISO 6336-1's c_gamma_alpha for the same pair,
+    # within the +-15 % band in which the potential-energy and ISO means are known to agree.
+    import numpy as np
+
+    from geardyn.iso6336 import mesh_stiffness_c_gamma_alpha
+    from geardyn.train import Train
+
+    block = re.search(r"```console\n\$ geardyn stiffness paper.*?\n(.*?)```", (ROOT / "README.md").read_text(),
+                      flags=re.S).group(1)
+    number = {key: float(re.search(rf"{key} ([0-9.]+)", block).group(1))
+              for key in ("mean", "eps_alpha", "eps_beta", "mesh frequency")}
+    assert number["mesh frequency"] == pytest.approx(25 * 1800 / 60, abs=0.005)
+    m_n, a_n, beta, b = 2.0, np.deg2rad(20), np.deg2rad(15), 20.0
+    a_t = np.arctan(np.tan(a_n) / np.cos(beta))
+    r1, r2 = 25 * m_n / np.cos(beta) / 2, 60 * m_n / np.cos(beta) / 2
+    rb1, rb2 = r1 * np.cos(a_t), r2 * np.cos(a_t)
+    g_alpha = np.sqrt((r1 + m_n) ** 2 - rb1**2) + np.sqrt((r2 + m_n) ** 2 - rb2**2) - (r1 + r2) * np.sin(a_t)
+    assert number["eps_alpha"] == pytest.approx(g_alpha / (2 * np.pi * rb1 / 25), abs=5e-5)   # 4 decimals printed
+    assert number["eps_beta"] == pytest.approx(b * np.sin(beta) / (np.pi * m_n), abs=5e-5)
+    pair = Train.from_case("paper").stage(1).geometry.pair
+    iso = mesh_stiffness_c_gamma_alpha(pair) * 1e9 * (2 * b * 1e-3) / np.cos(pair.base_helix_angle) ** 2
+    assert 0.85 < number["mean"] * 1e9 / iso < 1.15
+
+
 def test_python_example_in_readme():
     # The README's Python block, run as written (plotting to the Agg backend).
     import matplotlib

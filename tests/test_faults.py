@@ -247,7 +247,22 @@ def test_default_pit_layout():
     np.testing.assert_allclose(np.diff([p.y for p in pits]), 20e-3 / 12)
 
 
-def test_profile_of_fault_matches_the_stiffness_sections(stage1):
-    # The pitch-line height used for the preset must be the one of the integrated profile.
+def test_preset_pits_sit_on_the_pitch_line(stage1):
+    # Row 1 of a preset layout lies on the pitch line of the tooth that the stiffness code
+    # integrates. Independent reference: the pitch point lies on the working pitch circle r_w, and
+    # a flank point at radius r sits at r cos(psi(r)) along the tooth centreline, with the standard
+    # half tooth angle psi(r) = pi/(2z) + 2 x tan(a_n)/z + inv(a_t) - inv(a_r), cos(a_r) = r_b / r
+    # (Niemann & Winter) -- not Tian's parametrisation that the code uses. Equal to round-off.
+    from geardyn.faults import resolve_pits
+    from geardyn.geometry import involute
+
     profile = stage1.pair_model().pinion.profile
-    assert profile.X.size == tooth_profile(stage1.geometry.pinion).X.size
+    gear, pair = stage1.geometry.pinion, stage1.geometry.pair
+    r_w = pair.centre_distance * gear.base_radius / (gear.base_radius + pair.gear.base_radius)
+    psi = (np.pi / (2 * gear.teeth) + 2 * gear.profile_shift * np.tan(gear.normal_pressure_angle) / gear.teeth
+           + involute(gear.transverse_pressure_angle) - involute(np.arccos(gear.base_radius / r_w)))
+    expected = r_w * np.cos(psi) - profile.root_position
+    pits = resolve_pits(ToothFault(pitting="moderate"), stage1.geometry, profile)
+    row1 = [p.height for p in pits if np.isclose(p.height, pits[0].height)]
+    assert len(row1) >= 1
+    assert pits[0].height == pytest.approx(expected, rel=1e-9)

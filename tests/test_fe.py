@@ -62,5 +62,16 @@ def test_fe_check_cli(capsys):
     for key in ("analytical_mean_N_per_m", "fe_mean_N_per_m", "analytical_min_N_per_m", "fe_min_N_per_m",
                 "error_mean_percent", "error_min_percent", "mesh_size_mm", "elements"):
         assert key in out
-    assert out["error_mean_percent"] == pytest.approx(
-        (out["analytical_mean_N_per_m"] - out["fe_mean_N_per_m"]) / out["fe_mean_N_per_m"] * 100, rel=1e-9)
+    # The analytical side against geardyn's stiffness engine, an independent path (slices, phases,
+    # its own contact search): a helical half's mean over a period equals its transverse slice's mean
+    # times b / cos^2(beta_b) (each slice is the same curve, shifted). The FE check samples 5
+    # positions and interpolates linearly, which costs up to ~2 % of the mean.
+    from geardyn.train import Train
+
+    stage = Train.from_case("paper").stage(1)
+    pair = stage.geometry.pair
+    k = stage.mesh_stiffness(slices=64, positions=256, faults=())
+    engine = k.k_left.mean() * np.cos(pair.base_helix_angle) ** 2
+    assert out["analytical_mean_N_per_m"] == pytest.approx(engine, rel=0.02)
+    assert out["error_mean_percent"] == pytest.approx((engine - out["fe_mean_N_per_m"]) / out["fe_mean_N_per_m"] * 100,
+                                                      abs=2.0)

@@ -57,31 +57,41 @@ def test_local_cluster_equals_serial(spec, serial, tmp_path):
 
 
 def test_killed_worker_loses_nothing(spec, serial, tmp_path):
-    # Kill one of two worker processes while the sweep runs: Dask reschedules its task, the nanny
-    # restarts the worker, and the result equals the serial run with every case once.
+    # SIGKILL one of two worker processes while it runs a case: the scheduler must see that task
+    # lost and run it again (its transition log shows the key processing twice, once on the dead
+    # worker), the nanny restarts the worker, and the result equals the serial run, every case once.
     from distributed import Client, LocalCluster
 
     store = tmp_path / "killed.zarr"
+    lost = {}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                       silence_logs=50) as cluster, Client(cluster) as client:
-        pids = list(client.run(os.getpid).values())
+        pids = client.run(os.getpid)
+        victim = sorted(pids)[0]
 
         def killer():
             deadline = time.time() + 60
             while time.time() < deadline:
-                try:
-                    if (open_sweep(store)["status"].values == STATUS_DONE).sum() >= 1:
-                        break
-                except Exception:  # noqa: BLE001 - the store is being created
-                    pass
-                time.sleep(0.05)
-            os.kill(pids[0], signal.SIGKILL)
+                running = [k for k in client.processing().get(victim, ()) if str(k).startswith("geardyn-case")]
+                if running:
+                    lost["keys"] = running
+                    os.kill(pids[victim], signal.SIGKILL)
+                    return
+                time.sleep(0.02)
 
         thread = threading.Thread(target=killer)
         thread.start()
         report = run_sweep(spec, store, client=client, progress=None)
         thread.join()
-    assert report.done == 6
+
+        def processing_count(dask_scheduler, keys):
+            return {k: sum(1 for entry in dask_scheduler.transition_log if entry[0] == k and entry[2] == "processing")
+                    for k in keys}
+
+        counts = client.run_on_scheduler(processing_count, keys=lost.get("keys", []))
+    assert lost.get("keys"), "the killer found no case running on the victim worker"
+    assert all(n >= 2 for n in counts.values()), counts     # lost with the worker, then rescheduled
+    assert report.done == 6 and report.failed == 0
     assert_same(open_sweep(store).load(), serial)
 
 

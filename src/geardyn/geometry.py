@@ -448,6 +448,22 @@ class PairGeometry:
         """Gear flank roll angle ``u_2 = (T1T2 - T1A - s) / r_b2`` [rad]."""
         return (self.line_of_action_length - self.start_of_contact - np.asarray(s)) / self.gear.base_radius
 
+    def member(self, member: Literal["pinion", "gear"]) -> GearGeometry:
+        """The pinion or the gear by name."""
+        if member not in ("pinion", "gear"):
+            raise GeometryError(f"member = {member!r}: allowed pinion, gear", parameter="member")
+        return self.pinion if member == "pinion" else self.gear
+
+    def roll_angle(self, member: Literal["pinion", "gear"], s):
+        """Flank roll angle of the pinion's or the gear's tooth at contact position ``s`` [m] -> [rad]."""
+        self.member(member)                          # validates the name
+        return self.roll_angle_pinion(s) if member == "pinion" else self.roll_angle_gear(s)
+
+    def contact_height(self, member: Literal["pinion", "gear"], s, profile: "ToothProfile"):
+        """Height above the root section of the contact at position ``s`` on the pinion's or the gear's
+        tooth [m] (``profile`` is that tooth's section grid)."""
+        return self.member(member).contact_position(self.roll_angle(member, s)) - profile.root_position
+
     def radii_of_curvature(self, s):
         """Flank radii of curvature ``(rho_1, rho_2)`` at contact position ``s`` [m]."""
         rho1 = self.start_of_contact + np.asarray(s)
@@ -616,7 +632,4 @@ def slice_centres(face_width: float, slices: int) -> np.ndarray:
 
 def pitch_point_height(pair: PairGeometry, member: Literal["pinion", "gear"], profile: ToothProfile) -> float:
     """Height above the root section of the pitch-point contact on the pinion's or the gear's tooth [m]."""
-    s = pair.pitch_point
-    gear, u = ((pair.pinion, pair.roll_angle_pinion(s)) if member == "pinion"
-               else (pair.gear, pair.roll_angle_gear(s)))
-    return float(gear.contact_position(u) - profile.root_position)
+    return float(pair.contact_height(member, pair.pitch_point, profile))

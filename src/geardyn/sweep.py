@@ -255,7 +255,7 @@ def _open_or_create(spec: SweepSpec, store: Path, resume: bool):
         shutil.rmtree(leftover)
     if store.exists():
         if not resume:
-            raise GeardynError(f"{store} exists: add --resume to continue it, or choose another --out")
+            raise GeardynError(f"{store} exists: resume it, or choose another store", parameter="resume")
         ds = xr.open_zarr(store, consolidated=False)
         if ds.attrs.get("sweep_json") != spec.model_dump_json():
             raise GeardynError(f"{store} holds a different sweep; it cannot be resumed with this sweep file")

@@ -32,6 +32,10 @@ FLAGS = {
     "positions": "--positions",
     "mesh_size": "--mesh-size",
     "crack_level": "--crack",
+    "slices": "--slices",
+    "hertz": "--hertz",
+    "resume": "--resume",
+    "method": "--integrator",
 }
 
 COMMANDS = (stiffness, faults, simulate, modes, analyze, fe_check, reproduce, sweep)

@@ -312,7 +312,7 @@ class DynamicModel:
         try:
             return self.dof_names.index(name)
         except ValueError:
-            raise KeyError(f"no DOF named {name!r}; DOFs are like {self.dof_names[0]!r}") from None
+            raise GeardynError(f"no DOF named {name!r}; DOFs are like {self.dof_names[0]!r}", parameter="dof") from None
 
     @cached_property
     def mass(self) -> np.ndarray:

@@ -152,9 +152,7 @@ def _profile_for(stage: StageGeometry, member: Member, profile: ToothProfile | N
 
 def _lowest_contact_height(stage: StageGeometry, member: Member, profile: ToothProfile) -> float:
     pair = stage.pair
-    gear, u = ((pair.pinion, pair.roll_angle_pinion(0.0)) if member == "pinion"
-               else (pair.gear, pair.roll_angle_gear(pair.path_of_contact)))
-    return float(gear.contact_position(u) - profile.root_position)
+    return float(pair.contact_height(member, 0.0 if member == "pinion" else pair.path_of_contact, profile))
 
 
 def resolve_pits(fault: ToothFault, stage: StageGeometry, profile: ToothProfile | None = None) -> tuple[Pit, ...]:
@@ -284,9 +282,7 @@ def pit_engagement_angle(stage: StageGeometry, member: Member, tooth: int, pit: 
     """
     pair = stage.pair
     s = np.linspace(0.0, pair.path_of_contact, 4001)
-    gear, u = ((pair.pinion, pair.roll_angle_pinion(s)) if member == "pinion"
-               else (pair.gear, pair.roll_angle_gear(s)))
-    height = gear.contact_position(u) - profile.root_position
+    height = pair.contact_height(member, s, profile)
     order = np.argsort(height)
     s_star = float(np.interp(pit.height, height[order], s[order]))
     sigma = s_star + tooth * pair.base_pitch + pit.y * np.tan(pair.base_helix_angle)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from geardyn.errors import GeometryError
 from geardyn.geometry import GearGeometry
 
 __all__ = ["tooth_flank", "gear_outline"]
@@ -51,7 +52,8 @@ def _fillet(p_line, d_line, r_root, rho):
     c = q @ q - (r_root + rho) ** 2
     disc = b * b - 4 * c
     if disc < 0:
-        raise ValueError("no root fillet of this radius fits between the flank and the root circle")
+        raise GeometryError("no root fillet of this radius fits between the flank and the root circle",
+                            parameter="GearGeometry.root_fillet_coefficient")
     ts = [(-b - np.sqrt(disc)) / 2, (-b + np.sqrt(disc)) / 2]
     t = min(ts, key=abs)
     centre = q + t * d

@@ -106,7 +106,7 @@ def _mesh(points, hole_radius, refine_curves_fn, size_min, size_max, crack=None,
         p = coords.reshape(-1, 3)[:, :2].T
         types, _, enodes = gmsh.model.mesh.getElements(2)
         if 2 not in list(types):
-            raise GeardynError(f"gmsh could not mesh the gear with {size_min * 1e3:g} mm elements; try another --mesh-size")
+            raise GeardynError(f"gmsh could not mesh the gear with {size_min * 1e3:g} mm elements; try another mesh size", parameter="mesh_size")
         tri = np.array([index[t] for t in enodes[list(types).index(2)]]).reshape(-1, 3).T
         used = np.unique(tri)                   # drop nodes no triangle uses (e.g. the arcs' centre)
         renumber = np.full(p.shape[1], -1)

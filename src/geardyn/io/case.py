@@ -368,9 +368,9 @@ def dynamics_options(case: Case, **overrides):
     opts = dict(
         mesh_damping_ratio=d.mesh_damping_ratio, coupling_damping_ratio=d.coupling_damping_ratio,
         shaft_stiffness=d.shaft_stiffness_Nm_per_rad, shaft_damping_ratio=d.shaft_damping_ratio,
-        load_damping=d.load_damping_Nms_per_rad, te_mean=d.mean_transmission_error_um * 1e-6,
-        te_amplitudes=tuple(a * 1e-6 for a in d.transmission_error_um),
-        te_phases=tuple(np.deg2rad(phases)), backlash=d.backlash_um * 1e-6, contact_loss=d.contact_loss,
+        load_damping=d.load_damping_Nms_per_rad, te_mean=d.mean_transmission_error_um / 1e6,
+        te_amplitudes=tuple(a / 1e6 for a in d.transmission_error_um),
+        te_phases=tuple(np.deg2rad(phases)), backlash=d.backlash_um / 1e6, contact_loss=d.contact_loss,
         contact_point=d.contact_point, tvms=d.tvms, fourier_order=d.fourier_order, friction=d.friction,
         friction_coefficient=d.friction_coefficient, viscosity_cP=d.viscosity_cP, roughness_um=d.roughness_um,
     )

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geardyn.errors import GeardynWarning
+from geardyn.errors import FaultError, GeardynWarning, GeometryError
 from geardyn.geometry import GearGeometry, ToothProfile
 from geardyn.materials import contact_modulus, shear_modulus
 
@@ -149,7 +149,7 @@ def section_integrals(profile: ToothProfile, loaded_half_thickness=None) -> Sect
     h_loaded = h if loaded_half_thickness is None else np.asarray(loaded_half_thickness, dtype=float)
     thickness = h + h_loaded
     if np.any(thickness <= 0):
-        raise ValueError("a damaged section has no material left (h_x + h_L <= 0)")
+        raise FaultError("a damaged section has no material left (h_x + h_L <= 0)")
     x = profile.x
     inv_I = 12.0 / thickness**3
     return SectionIntegrals(
@@ -251,7 +251,7 @@ def sainsot_coefficients(gear: GearGeometry, warn: bool = True) -> dict[str, flo
     dict with keys ``"L", "M", "P", "Q"`` [-]
     """
     if gear.bore_radius <= 0:
-        raise ValueError("Sainsot's formula needs a bore radius > 0")
+        raise GeometryError("Sainsot's formula needs a bore radius > 0", parameter="GearGeometry.bore_radius")
     h_fi = gear.root_radius / gear.bore_radius
     theta = gear.root_half_angle
     values = {}

@@ -33,6 +33,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
+from geardyn.errors import FaultError, GeardynError
 from geardyn.faults.damage import DamagedTooth, ToothFault, faults_for_stage
 from geardyn.geometry import (
     GearGeometry,
@@ -95,13 +96,13 @@ class StiffnessOptions:
 
     def __post_init__(self):
         if self.slices < 1:
-            raise ValueError(f"slices = {self.slices}: must be >= 1")
+            raise GeardynError(f"slices = {self.slices}: must be >= 1", parameter="slices")
         if self.hertz not in ("linear", "nonlinear"):
-            raise ValueError(f"hertz = {self.hertz!r}: allowed linear, nonlinear")
+            raise GeardynError(f"hertz = {self.hertz!r}: allowed linear, nonlinear", parameter="hertz")
         if self.profile_nodes < 50:
-            raise ValueError(f"profile_nodes = {self.profile_nodes}: must be >= 50")
+            raise GeardynError(f"profile_nodes = {self.profile_nodes}: must be >= 50", parameter="profile_nodes")
         if self.extra_foundation_compliance < 0:
-            raise ValueError("extra_foundation_compliance must be >= 0")
+            raise GeardynError("extra_foundation_compliance must be >= 0", parameter="extra_foundation_compliance")
 
 
 @dataclass(frozen=True)
@@ -171,10 +172,13 @@ class PairModel:
                    gear.tooth_compliance(u2) + gear.foundation_compliance(u2))
 
     def flank(self, member: str) -> ToothModel:
+        """The pinion's or the gear's tooth model."""
+        self.pair.member(member)                     # validates the name
         return self.pinion if member == "pinion" else self.gear
 
     def roll_angle(self, member: str, s):
-        return self.pair.roll_angle_pinion(s) if member == "pinion" else self.pair.roll_angle_gear(s)
+        """Roll angle of that tooth's flank at contact position ``s`` [m] -> [rad]."""
+        return self.pair.roll_angle(member, s)
 
     def hertz_compliance(self) -> float:
         """Linear Hertz compliance of a unit width [m^2/N]."""
@@ -245,13 +249,14 @@ def half_mesh_stiffness(
     HalfMeshStiffness
     """
     if options.hertz == "nonlinear" and (normal_load is None or not normal_load > 0):
-        raise ValueError("the nonlinear Hertz model needs the normal load of the mesh (> 0 N)")
+        raise GeardynError("the nonlinear Hertz model needs the normal load of the mesh (> 0 N): give the stage a torque",
+                           parameter="hertz")
     angle = np.atleast_1d(np.asarray(pinion_angle, dtype=float))
     prepared = []
     for d in damages:
         flank = model.flank(d.member)
         if d.loaded_half_thickness.shape != (options.slices, flank.profile.X.size):
-            raise ValueError(f"damaged sections have shape {d.loaded_half_thickness.shape}; this computation "
+            raise FaultError(f"damaged sections have shape {d.loaded_half_thickness.shape}; this computation "
                              f"needs ({options.slices}, {flank.profile.X.size}) (slices, sections)")
         prepared.append((d, section_integrals(flank.profile, d.loaded_half_thickness)))
     parts = [_half_mesh_chunk(model, angle[i:i + chunk], options, prepared, normal_load, phase, return_slices)
