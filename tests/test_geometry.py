@@ -82,7 +82,7 @@ def test_contact_point_identity():
     (dict(teeth=10), "undercut"),
     (dict(teeth=25, profile_shift=1.5), "pointed"),
     (dict(teeth=25, bore_radius=30e-3), "bore radius"),
-    (dict(teeth=3), "at least 5"),
+    (dict(teeth=3), "GearGeometry.teeth = 3: must be >= 5"),
 ])
 def test_impossible_gears_are_refused(kwargs, message):
     base = dict(teeth=25, normal_module=2e-3, normal_pressure_angle=deg(20), helix_angle=0.0,

@@ -35,6 +35,7 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import brentq
 
+from geardyn.bounds import bounded, check_bounds
 from geardyn.errors import GeometryError
 
 __all__ = [
@@ -88,7 +89,7 @@ class GearGeometry:
     face_width : float
         Toothed face width of this gear (one half for herringbone) [m].
     bore_radius : float
-        Radius of the shaft hole ``r_int`` [m]; it enters the fillet-foundation model.
+        Radius of the shaft hole ``r_int`` [m], > 0; it enters the fillet-foundation model.
     profile_shift : float
         Profile shift coefficient ``x`` [-].
     addendum_coefficient : float
@@ -100,40 +101,22 @@ class GearGeometry:
         Used for the undercut check (straight flank depth of the rack).
     """
 
-    teeth: int
-    normal_module: float
-    normal_pressure_angle: float
-    helix_angle: float
-    face_width: float
-    bore_radius: float
-    profile_shift: float = 0.0
-    addendum_coefficient: float = 1.0
-    dedendum_coefficient: float = 1.25
-    root_fillet_coefficient: float = 0.38
+    teeth: int = bounded(ge=5, le=1000)
+    normal_module: float = bounded(gt=0, le=0.1, unit="m")
+    normal_pressure_angle: float = bounded(ge=np.deg2rad(10), le=np.deg2rad(35), unit="rad")
+    helix_angle: float = bounded(ge=0, le=np.deg2rad(45), unit="rad")
+    face_width: float = bounded(gt=0, le=5, unit="m")
+    bore_radius: float = bounded(gt=0, le=5, unit="m")
+    profile_shift: float = bounded(0.0, ge=-1.0, le=2.0)
+    addendum_coefficient: float = bounded(1.0, gt=0, le=2.0)
+    dedendum_coefficient: float = bounded(1.25, gt=0, le=2.5)
+    root_fillet_coefficient: float = bounded(0.38, ge=0, le=0.6)
 
     def __post_init__(self):
-        checks = [
-            (self.teeth >= 5, f"teeth = {self.teeth}: at least 5 teeth are needed"),
-            (self.normal_module > 0, f"normal module = {self.normal_module} m: must be > 0"),
-            (
-                np.deg2rad(10) <= self.normal_pressure_angle <= np.deg2rad(35),
-                f"normal pressure angle = {np.rad2deg(self.normal_pressure_angle):.3g} deg: "
-                "allowed 10 to 35 deg",
-            ),
-            (
-                0 <= self.helix_angle <= np.deg2rad(45),
-                f"helix angle = {np.rad2deg(self.helix_angle):.3g} deg: allowed 0 to 45 deg",
-            ),
-            (self.face_width > 0, f"face width = {self.face_width} m: must be > 0"),
-            (self.bore_radius >= 0, f"bore radius = {self.bore_radius} m: must be >= 0"),
-            (
-                self.dedendum_coefficient > self.addendum_coefficient > 0,
-                "the dedendum coefficient must exceed the addendum coefficient, both > 0",
-            ),
-        ]
-        for ok, message in checks:
-            if not ok:
-                raise GeometryError(message)
+        check_bounds(self, GeometryError)
+        if not self.dedendum_coefficient > self.addendum_coefficient:
+            raise GeometryError("the dedendum coefficient must exceed the addendum coefficient",
+                                parameter="GearGeometry.dedendum_coefficient")
         if self.bore_radius >= self.root_radius:
             raise GeometryError(
                 f"bore radius {self.bore_radius * 1e3:.3f} mm is not below the root radius "

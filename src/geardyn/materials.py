@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from geardyn.bounds import bounded, check_bounds
 from geardyn.errors import GeometryError
 
 __all__ = ["Material", "STEEL", "contact_modulus", "shear_modulus"]
@@ -42,17 +43,12 @@ class Material:
     density : float  [kg/m^3]
     """
 
-    youngs_modulus: float = 206e9
-    poisson_ratio: float = 0.3
-    density: float = 7850.0
+    youngs_modulus: float = bounded(206e9, gt=0, le=1e12, unit="Pa")
+    poisson_ratio: float = bounded(0.3, ge=0, lt=0.5)
+    density: float = bounded(7850.0, gt=0, le=30000, unit="kg/m^3")
 
     def __post_init__(self):
-        if not self.youngs_modulus > 0:
-            raise GeometryError(f"Young's modulus = {self.youngs_modulus} Pa: must be > 0")
-        if not 0 <= self.poisson_ratio < 0.5:
-            raise GeometryError(f"Poisson's ratio = {self.poisson_ratio}: allowed 0 to 0.5")
-        if not self.density > 0:
-            raise GeometryError(f"density = {self.density} kg/m^3: must be > 0")
+        check_bounds(self, GeometryError)
 
     @property
     def shear_modulus(self) -> float:

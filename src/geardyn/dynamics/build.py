@@ -22,6 +22,7 @@ from geardyn.dynamics.model import (
     line_of_action_frame,
     mesh_gradient,
 )
+from geardyn.bounds import bounded, check_bounds
 from geardyn.dynamics.friction import mesh_kinematics, xu_friction_coefficient
 from geardyn.errors import GeardynError
 from geardyn.faults import ToothFault, faults_for_stage
@@ -29,6 +30,7 @@ from geardyn.geometry import StageGeometry, slice_centres
 from geardyn.materials import Material
 
 __all__ = [
+    "CHOICES",
     "DynamicsOptions",
     "GearBody",
     "StageInput",
@@ -56,6 +58,11 @@ def axial_sign(half: int) -> int:
     It multiplies ``sin(beta_b)``, so it has no effect on spur stages (MODEL.md §10.2).
     """
     return -1 if half == 0 else 1
+
+
+#: The allowed values of the options that are a choice (the case schema takes them from here).
+CHOICES = {"tvms": ("table", "fourier"), "friction": ("off", "xu", "constant"),
+           "contact_point": ("pitch", "mid_path", "base")}
 
 
 @dataclass(frozen=True)
@@ -103,29 +110,28 @@ class DynamicsOptions:
         Multiplies the caps on the left-right coupling stiffness (sensitivity studies).
     """
 
-    mesh_damping_ratio: float = 0.07
-    coupling_damping_ratio: float = 0.02
-    shaft_stiffness: float = 2e5
-    shaft_damping_ratio: float = 0.02
-    load_damping: float = 10.0
-    te_mean: float = 0.0
-    te_amplitudes: tuple[float, ...] = (5e-6,)
+    mesh_damping_ratio: float = bounded(0.07, ge=0, le=1)
+    coupling_damping_ratio: float = bounded(0.02, ge=0, le=1)
+    shaft_stiffness: float = bounded(2e5, gt=0, le=1e12, unit="N m/rad")
+    shaft_damping_ratio: float = bounded(0.02, ge=0, le=1)
+    load_damping: float = bounded(10.0, gt=0, le=1e6, unit="N m s/rad")
+    te_mean: float = bounded(0.0, ge=-1e-3, le=1e-3, unit="m")
+    te_amplitudes: tuple[float, ...] = bounded((5e-6,), ge=0, le=1e-3, unit="m")
     te_phases: tuple[float, ...] = (0.0,)
-    backlash: float = 0.0
+    backlash: float = bounded(0.0, ge=0, le=1e-3, unit="m")
     contact_loss: bool = False
     contact_point: str = "pitch"
     tvms: str = "table"
-    fourier_order: int | None = None
+    fourier_order: int | None = bounded(None, ge=1, le=100000)
     friction: str = "off"
-    friction_coefficient: float = 0.05
-    viscosity_cP: float = 30.0
-    roughness_um: float = 0.5
-    coupling_scale: float = 1.0
+    friction_coefficient: float = bounded(0.05, ge=0, le=1)
+    viscosity_cP: float = bounded(30.0, gt=0, le=10000, unit="mPa s")
+    roughness_um: float = bounded(0.5, ge=0, le=10, unit="um")
+    coupling_scale: float = bounded(1.0, gt=0, le=1e6)
 
     def __post_init__(self):
-        choices = {"tvms": ("table", "fourier"), "friction": ("off", "xu", "constant"),
-                   "contact_point": ("pitch", "mid_path", "base")}
-        for name, allowed in choices.items():
+        check_bounds(self)
+        for name, allowed in CHOICES.items():
             if getattr(self, name) not in allowed:
                 raise GeardynError(f"{name} = {getattr(self, name)!r}: allowed {', '.join(allowed)}",
                                    parameter=f"DynamicsOptions.{name}")
@@ -145,14 +151,17 @@ class GearBody:
     ``None`` computes them from the geometry. Support values apply to each body (half).
     """
 
-    mass: float | None = None
-    polar_inertia: float | None = None
-    diametral_inertia: float | None = None
-    support_stiffness: float = 1e9
-    support_damping: float = 1e5
-    tilt_stiffness: float = 1e7
-    tilt_damping: float = 1e2
-    groove_radius: float | None = None
+    mass: float | None = bounded(None, gt=0, le=1e5, unit="kg")
+    polar_inertia: float | None = bounded(None, gt=0, le=1e5, unit="kg m^2")
+    diametral_inertia: float | None = bounded(None, gt=0, le=1e5, unit="kg m^2")
+    support_stiffness: float = bounded(1e9, gt=0, le=1e14, unit="N/m")
+    support_damping: float = bounded(1e5, ge=0, le=1e9, unit="N s/m")
+    tilt_stiffness: float = bounded(1e7, gt=0, le=1e12, unit="N m/rad")
+    tilt_damping: float = bounded(1e2, ge=0, le=1e9, unit="N m s/rad")
+    groove_radius: float | None = bounded(None, gt=0, le=5, unit="m")
+
+    def __post_init__(self):
+        check_bounds(self)
 
 
 @dataclass(frozen=True)

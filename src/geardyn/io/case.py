@@ -8,7 +8,6 @@ the field, the value and what is allowed. ``docs/case-files.md`` lists every key
 
 from __future__ import annotations
 
-import dataclasses
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -17,23 +16,13 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from geardyn.dynamics.build import DynamicsOptions, GearBody
+from geardyn.bounds import schema_bounds, schema_field
+from geardyn.dynamics.build import CHOICES, DynamicsOptions, GearBody
 from geardyn.errors import CaseError, GeardynError
 from geardyn.faults import Pit, RootCrack, ToothFault, damaged_teeth, halves_of
 from geardyn.geometry import GearGeometry, StageGeometry
 from geardyn.materials import Material
 
-
-def _default(cls, name: str, scale: float = 1.0):
-    """The default of field ``name`` of the physics dataclass ``cls``, times ``scale`` (unit change).
-
-    The schema takes every default from the physics objects, so a case file and a Python user get
-    the same model.
-    """
-    value = {f.name: f.default for f in dataclasses.fields(cls)}[name]
-    if isinstance(value, tuple):
-        return [v * scale for v in value]
-    return value if scale == 1.0 or value is None else value * scale
 
 __all__ = [
     "MaterialSpec",
@@ -60,9 +49,9 @@ class _Spec(BaseModel):
 class MaterialSpec(_Spec):
     """``[material]``: elastic constants and density."""
 
-    youngs_modulus_GPa: Annotated[float, Field(gt=0, le=1000)] = _default(Material, "youngs_modulus", 1e-9)
-    poisson_ratio: Annotated[float, Field(ge=0, lt=0.5)] = _default(Material, "poisson_ratio")
-    density_kg_m3: Annotated[float, Field(gt=0, le=30000)] = _default(Material, "density")
+    youngs_modulus_GPa: float = schema_field(Material, "youngs_modulus", 1e-9)
+    poisson_ratio: float = schema_field(Material, "poisson_ratio")
+    density_kg_m3: float = schema_field(Material, "density")
 
 
 class OperatingSpec(_Spec):
@@ -75,20 +64,20 @@ class OperatingSpec(_Spec):
 class GearSpec(_Spec):
     """``[stage.pinion]`` / ``[stage.gear]``: one gear (both halves for herringbone)."""
 
-    teeth: Annotated[int, Field(ge=5, le=1000)]
-    bore_radius_mm: Annotated[float, Field(gt=0, le=5000)]
-    profile_shift: Annotated[float, Field(ge=-1.0, le=2.0)] = _default(GearGeometry, "profile_shift")
-    addendum_coefficient: Annotated[float, Field(gt=0, le=2.0)] = _default(GearGeometry, "addendum_coefficient")
-    dedendum_coefficient: Annotated[float, Field(gt=0, le=2.5)] = _default(GearGeometry, "dedendum_coefficient")
-    root_fillet_coefficient: Annotated[float, Field(ge=0, le=0.6)] = _default(GearGeometry, "root_fillet_coefficient")
-    relief_groove_radius_mm: Annotated[float | None, Field(gt=0, le=5000)] = None
-    mass_kg: Annotated[float | None, Field(gt=0, le=1e5)] = None
-    polar_inertia_kg_m2: Annotated[float | None, Field(gt=0, le=1e5)] = None
-    diametral_inertia_kg_m2: Annotated[float | None, Field(gt=0, le=1e5)] = None
-    support_stiffness_N_per_m: Annotated[float, Field(gt=0, le=1e14)] = _default(GearBody, "support_stiffness")
-    support_damping_Ns_per_m: Annotated[float, Field(ge=0, le=1e9)] = _default(GearBody, "support_damping")
-    tilt_support_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = _default(GearBody, "tilt_stiffness")
-    tilt_support_damping_Nms_per_rad: Annotated[float, Field(ge=0, le=1e9)] = _default(GearBody, "tilt_damping")
+    teeth: int = schema_field(GearGeometry, "teeth")
+    bore_radius_mm: float = schema_field(GearGeometry, "bore_radius", 1e3)
+    profile_shift: float = schema_field(GearGeometry, "profile_shift")
+    addendum_coefficient: float = schema_field(GearGeometry, "addendum_coefficient")
+    dedendum_coefficient: float = schema_field(GearGeometry, "dedendum_coefficient")
+    root_fillet_coefficient: float = schema_field(GearGeometry, "root_fillet_coefficient")
+    relief_groove_radius_mm: float | None = schema_field(GearBody, "groove_radius", 1e3)
+    mass_kg: float | None = schema_field(GearBody, "mass")
+    polar_inertia_kg_m2: float | None = schema_field(GearBody, "polar_inertia")
+    diametral_inertia_kg_m2: float | None = schema_field(GearBody, "diametral_inertia")
+    support_stiffness_N_per_m: float = schema_field(GearBody, "support_stiffness")
+    support_damping_Ns_per_m: float = schema_field(GearBody, "support_damping")
+    tilt_support_stiffness_Nm_per_rad: float = schema_field(GearBody, "tilt_stiffness")
+    tilt_support_damping_Nms_per_rad: float = schema_field(GearBody, "tilt_damping")
     material: MaterialSpec | None = None
 
 
@@ -140,9 +129,9 @@ class StageSpec(_Spec):
 
     name: Annotated[str, Field(min_length=1, max_length=64)]
     kind: Literal["spur", "helical", "herringbone"]
-    normal_module_mm: Annotated[float, Field(gt=0, le=100)]
-    normal_pressure_angle_deg: Annotated[float, Field(ge=10, le=35)]
-    helix_angle_deg: Annotated[float, Field(ge=0, le=45)]
+    normal_module_mm: float = schema_field(GearGeometry, "normal_module", 1e3)
+    normal_pressure_angle_deg: float = schema_field(GearGeometry, "normal_pressure_angle", 180 / np.pi)
+    helix_angle_deg: float = schema_field(GearGeometry, "helix_angle", 180 / np.pi)
     face_width_mm: Annotated[float, Field(gt=0, le=5000)]
     relief_groove_width_mm: Annotated[float, Field(ge=0, le=5000)] = 0.0
     stagger_mm: Annotated[float, Field(ge=-100, le=100)] = 0.0
@@ -164,24 +153,24 @@ class StageSpec(_Spec):
 class DynamicsSpec(_Spec):
     """``[dynamics]``: choices of the dynamic model (defaults: :class:`~geardyn.dynamics.build.DynamicsOptions`)."""
 
-    mesh_damping_ratio: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "mesh_damping_ratio")
-    coupling_damping_ratio: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "coupling_damping_ratio")
-    shaft_stiffness_Nm_per_rad: Annotated[float, Field(gt=0, le=1e12)] = _default(DynamicsOptions, "shaft_stiffness")
-    shaft_damping_ratio: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "shaft_damping_ratio")
-    load_damping_Nms_per_rad: Annotated[float, Field(gt=0, le=1e6)] = _default(DynamicsOptions, "load_damping")
-    transmission_error_um: Annotated[list[Annotated[float, Field(ge=0, le=1000)]], Field(max_length=20)] = \
-        _default(DynamicsOptions, "te_amplitudes", 1e6)
+    mesh_damping_ratio: float = schema_field(DynamicsOptions, "mesh_damping_ratio")
+    coupling_damping_ratio: float = schema_field(DynamicsOptions, "coupling_damping_ratio")
+    shaft_stiffness_Nm_per_rad: float = schema_field(DynamicsOptions, "shaft_stiffness")
+    shaft_damping_ratio: float = schema_field(DynamicsOptions, "shaft_damping_ratio")
+    load_damping_Nms_per_rad: float = schema_field(DynamicsOptions, "load_damping")
+    transmission_error_um: list[Annotated[float, Field(**schema_bounds(DynamicsOptions, "te_amplitudes", 1e6))]] = \
+        schema_field(DynamicsOptions, "te_amplitudes", 1e6, max_length=20)
     transmission_error_phase_deg: Annotated[list[float], Field(max_length=20)] | None = None
-    mean_transmission_error_um: Annotated[float, Field(ge=-1000, le=1000)] = _default(DynamicsOptions, "te_mean", 1e6)
-    backlash_um: Annotated[float, Field(ge=0, le=1000)] = _default(DynamicsOptions, "backlash", 1e6)
-    contact_loss: bool = _default(DynamicsOptions, "contact_loss")
-    contact_point: Literal["pitch", "mid_path", "base"] = _default(DynamicsOptions, "contact_point")
-    tvms: Literal["table", "fourier"] = _default(DynamicsOptions, "tvms")
-    fourier_order: Annotated[int, Field(ge=1, le=100000)] | None = _default(DynamicsOptions, "fourier_order")
-    friction: Literal["off", "xu", "constant"] = _default(DynamicsOptions, "friction")
-    friction_coefficient: Annotated[float, Field(ge=0, le=1)] = _default(DynamicsOptions, "friction_coefficient")
-    viscosity_cP: Annotated[float, Field(gt=0, le=10000)] = _default(DynamicsOptions, "viscosity_cP")
-    roughness_um: Annotated[float, Field(ge=0, le=10)] = _default(DynamicsOptions, "roughness_um")
+    mean_transmission_error_um: float = schema_field(DynamicsOptions, "te_mean", 1e6)
+    backlash_um: float = schema_field(DynamicsOptions, "backlash", 1e6)
+    contact_loss: bool = DynamicsOptions.contact_loss
+    contact_point: Literal[CHOICES["contact_point"]] = DynamicsOptions.contact_point
+    tvms: Literal[CHOICES["tvms"]] = DynamicsOptions.tvms
+    fourier_order: int | None = schema_field(DynamicsOptions, "fourier_order")
+    friction: Literal[CHOICES["friction"]] = DynamicsOptions.friction
+    friction_coefficient: float = schema_field(DynamicsOptions, "friction_coefficient")
+    viscosity_cP: float = schema_field(DynamicsOptions, "viscosity_cP")
+    roughness_um: float = schema_field(DynamicsOptions, "roughness_um")
 
     @model_validator(mode="after")
     def _phases(self):
