@@ -1,9 +1,11 @@
 """Time-synchronous averaging and the regular, residual and difference signals.
 
 The signal is resampled in the angle domain, ``points`` samples per revolution of the shaft of
-interest, from revolution start times found in a tachometer pulse train or computed from a constant
-speed, and averaged over the revolutions (McFadden 1987 [1]_). Components not synchronous with the
-shaft average out as ``1/sqrt(N)`` revolutions.
+interest (:mod:`geardyn.analysis.order_tracking`: band-limited, Kaiser-windowed sinc interpolation),
+from the shaft angle of a :class:`~geardyn.analysis.speed.SpeedEstimate` (tracked from the signal
+or a tachometer), from revolution start times found in a tachometer pulse train, or from a
+constant speed, and averaged over the revolutions (McFadden 1987 [1]_). Components not synchronous
+with the shaft average out as ``1/sqrt(N)`` revolutions.
 
 From the TSA's order spectrum (order = multiple of the shaft frequency), after Lebold et al. 2000:
 
@@ -26,6 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from geardyn.analysis.errors import AnalysisError
+from geardyn.analysis.order_tracking import angle_domain
+
 __all__ = ["revolution_times", "angle_resample", "TSA", "time_synchronous_average", "order_spectrum"]
 
 
@@ -40,33 +45,39 @@ def revolution_times(tach=None, sample_rate: float | None = None, pulses_per_rev
     """
     if tach is None:
         if shaft_frequency is None or duration is None:
-            raise ValueError("give a tachometer signal, or a shaft frequency and a duration")
+            raise AnalysisError("give a tachometer signal, or a shaft frequency and a duration")
         n = int(np.floor(duration * shaft_frequency + 1e-9))
         return np.arange(n + 1) / shaft_frequency
     x = np.asarray(tach, dtype=float)
     level = 0.5 * (x.max() + x.min()) if threshold is None else threshold
     i = np.nonzero((x[:-1] < level) & (x[1:] >= level))[0]
     if i.size < 2 * pulses_per_revolution:
-        raise ValueError("the tachometer signal holds fewer than two revolutions")
+        raise AnalysisError("the tachometer signal holds fewer than two revolutions")
     t = (i + (level - x[i]) / (x[i + 1] - x[i])) / sample_rate
     return t[::pulses_per_revolution]
 
 
-def angle_resample(signal, sample_rate: float, starts, points: int) -> np.ndarray:
-    """Resample each revolution to ``points`` equal angle steps (linear interpolation).
+def angle_resample(signal, sample_rate: float, starts, points: int, method: str = "sinc") -> np.ndarray:
+    """Resample each revolution to ``points`` equal angle steps.
 
-    Speed is taken constant within a revolution. Returns shape (revolutions, points).
+    The speed is taken constant within a revolution (the angle is piecewise linear through the
+    ``starts`` [s]); the samples are evaluated by band-limited interpolation
+    (:func:`~geardyn.analysis.order_tracking.angle_domain`, ``method="sinc"``) or linearly.
+    Returns shape (revolutions, points).
     """
     x = np.asarray(signal, dtype=float)
     t = np.arange(x.size) / sample_rate
-    starts = np.asarray(starts)
+    starts = np.asarray(starts, dtype=float)
     starts = starts[starts <= t[-1] + 1.0001 / sample_rate]   # the last revolution may end on the last sample
-    revs = []
-    for a, b in zip(starts[:-1], starts[1:]):
-        revs.append(np.interp(a + (b - a) * np.arange(points) / points, t, x))
-    if not revs:
-        raise ValueError("the signal holds no complete revolution")
-    return np.array(revs)
+    if starts.size < 2:
+        raise AnalysisError("the signal holds no complete revolution")
+    theta = np.interp(t, starts, 2 * np.pi * np.arange(starts.size), left=np.nan, right=np.nan)
+    inside = np.nonzero(np.isfinite(theta))[0]
+    theta[:inside[0]] = 2 * np.pi * (t[:inside[0]] - starts[0]) / (starts[1] - starts[0])
+    theta[inside[-1] + 1:] = 2 * np.pi * (starts.size - 1) + 2 * np.pi * (t[inside[-1] + 1:] - starts[-1]) / (
+        starts[-1] - starts[-2])
+    end = min(x.size, int(np.floor(starts[-1] * sample_rate + 1e-6)) + 2)
+    return angle_domain(x, sample_rate, theta, points, slice(0, end), method)
 
 
 @dataclass(frozen=True)
@@ -134,46 +145,66 @@ class TSA:
         return spec[self._mesh_orders(False)]
 
 
+def _revolutions(x, sample_rate, tach, pulses_per_revolution, shaft_frequency, speed, points, interpolation):
+    """(revolutions, points) array in the angle domain, and the points per revolution used."""
+    if speed is not None:
+        f = speed.frequency
+        points = points or int(2 ** np.ceil(np.log2(sample_rate / f)))
+        return angle_domain(x, sample_rate, speed.shaft_angle(x.size), points, speed.valid, interpolation), points
+    starts = revolution_times(tach, sample_rate, pulses_per_revolution, shaft_frequency, x.size / sample_rate)
+    per_rev = sample_rate * np.median(np.diff(starts))
+    points = points or int(2 ** np.ceil(np.log2(per_rev)))
+    return angle_resample(x, sample_rate, starts, points, interpolation), points
+
+
 def time_synchronous_average(signal, sample_rate: float, *, tach=None, pulses_per_revolution: int = 1,
-                             shaft_frequency: float | None = None, points: int | None = None,
-                             teeth: int | None = None, shaft_orders: int = 3) -> TSA:
+                             shaft_frequency: float | None = None, speed=None, points: int | None = None,
+                             teeth: int | None = None, shaft_orders: int = 3, interpolation: str = "sinc") -> TSA:
     """Time-synchronous average of ``signal`` over the revolutions of one shaft.
 
     Parameters
     ----------
-    signal : ndarray
+    signal : ndarray, shape (N,)
     sample_rate : float  [Hz]
     tach : ndarray, optional
         Tachometer pulse train sampled with ``signal``.
     pulses_per_revolution : int
     shaft_frequency : float, optional
         Constant shaft speed [Hz] when there is no tachometer.
+    speed : SpeedEstimate, optional
+        A tracked shaft angle (:func:`~geardyn.analysis.speed.estimate_speed`,
+        :func:`~geardyn.analysis.speed.speed_from_tacho`); takes precedence over ``tach`` and
+        ``shaft_frequency``. Revolution 0 starts at its angle 0.
     points : int, optional
         Samples per revolution (default: the next power of two above the samples per revolution).
     teeth : int, optional
         Teeth of the gear on this shaft, for the derived signals.
     shaft_orders : int
         Shaft orders treated as shaft harmonics.
+    interpolation : {"sinc", "linear"}
+        Angle-domain resampling (:mod:`geardyn.analysis.order_tracking`).
     """
     x = np.asarray(signal, dtype=float)
-    starts = revolution_times(tach, sample_rate, pulses_per_revolution, shaft_frequency, x.size / sample_rate)
-    per_rev = sample_rate * np.median(np.diff(starts))
-    points = points or int(2 ** np.ceil(np.log2(per_rev)))
-    revs = angle_resample(x, sample_rate, starts, points)
+    revs, _ = _revolutions(x, sample_rate, tach, pulses_per_revolution, shaft_frequency, speed, points, interpolation)
     return TSA(revs.mean(axis=0), revs.shape[0], teeth, shaft_orders)
 
 
 def order_spectrum(signal, sample_rate: float, *, tach=None, pulses_per_revolution: int = 1,
-                   shaft_frequency: float | None = None, points: int = 256):
-    """Amplitude spectrum against shaft order, from the angle-resampled signal.
+                   shaft_frequency: float | None = None, speed=None, points: int = 256,
+                   interpolation: str = "sinc"):
+    """Amplitude spectrum against shaft order, from the angle-resampled signal (Hann window).
+
+    ``points`` per revolution must exceed twice the highest order of interest (and should not
+    exceed the samples per revolution much, or the record is interpolated beyond its band).
 
     Returns
     -------
     (orders [-], amplitude [signal unit]); resolution ``1 / revolutions``.
     """
     x = np.asarray(signal, dtype=float)
-    starts = revolution_times(tach, sample_rate, pulses_per_revolution, shaft_frequency, x.size / sample_rate)
-    y = angle_resample(x, sample_rate, starts, points).ravel()
+    y, points = _revolutions(x, sample_rate, tach, pulses_per_revolution, shaft_frequency, speed, points,
+                             interpolation)
+    y = y.ravel()
     y = y - y.mean()
     w = np.hanning(y.size + 1)[:-1]
     amp = np.abs(np.fft.rfft(y * w)) / w.sum() * 2
