@@ -267,7 +267,9 @@ def test_analyze_cli_json(tmp_path, capsys):
     assert out["indicators"]["fm4"] > 10 and out["indicators"]["na4_star"] > out["indicators"]["na4"]
     first = out["sidebands"][0]
     assert {"harmonic_Hz", "spacing_Hz", "count", "amplitudes", "ser"} <= set(first)
-    assert first["harmonic_Hz"] == 750.0 and first["spacing_Hz"] == 30.0 and first["count"] >= 1
+    # the speed is measured from the record (exactly 1800 rpm here): 0.05 % is the tolerance
+    assert first["harmonic_Hz"] == pytest.approx(750.0, rel=5e-4) and first["count"] >= 1
+    assert first["spacing_Hz"] == pytest.approx(30.0, rel=5e-4)
     assert (tmp_path / "a.png").stat().st_size > 0
     assert main(["analyze", str(faulty), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)

@@ -1,4 +1,4 @@
-"""One call that diagnoses a signal: indicators, mesh harmonics, sideband families, displacement.
+"""One call that diagnoses a signal: speed, indicators, mesh harmonics, sideband families, displacement.
 
 Used by ``geardyn analyze`` and ``geardyn compare``; every result is a plain dict with unit
 suffixes in the keys. An indicator the input cannot give is ``None`` with the reason beside it.
@@ -9,11 +9,28 @@ from __future__ import annotations
 import numpy as np
 
 from geardyn.analysis import indicators as ind
+from geardyn.analysis.errors import AnalysisError
+from geardyn.analysis.spectra import amplitude_spectrum, sideband_family
 from geardyn.analysis.spectral_integration import integrate_spectral, minimum_cutoff
-from geardyn.analysis.spectra import amplitude_spectrum, mesh_harmonics, sideband_family
+from geardyn.analysis.speed import (
+    SpeedEstimate,
+    estimate_speed,
+    interpolated_lines,
+    speed_from_tacho,
+)
 from geardyn.analysis.tsa import time_synchronous_average
 
-__all__ = ["diagnose", "to_displacement", "response_quantity", "comparison_table", "QUANTITIES"]
+__all__ = [
+    "KINDS",
+    "QUANTITIES",
+    "comparison_table",
+    "diagnose",
+    "resolve_speed",
+    "response_quantity",
+    "sideband_families",
+    "strongest_channel",
+    "to_displacement",
+]
 
 QUANTITIES = ("max_displacement", "peak_to_peak", "rms", "sideband")
 
@@ -24,109 +41,295 @@ def default_cutoff(duration: float, shaft_frequency: float | None) -> float:
     return max(0.5 * shaft_frequency, low) if shaft_frequency else max(2.0, low)
 
 
+#: Signal kinds: what ``to_displacement`` integrates, and what it passes through untouched.
+KINDS = ("acceleration", "velocity", "displacement", "rotation", "other")
+
+#: Below this RMS ratio to the TSA the difference signal is taken as zero (-100 dB): the band-limited
+#: resampling is accurate to about 1e-6 of the amplitude, the speed tracking to a few 1e-6 (tests).
+ZERO_DIFFERENCE = 1e-5
+
+
 def to_displacement(x, sample_rate: float, kind: str, cutoff: float | None = None,
                     shaft_frequency: float | None = None):
-    """Convert acceleration or velocity to displacement (spectral integration); pass displacement through.
+    """Convert acceleration or velocity to displacement (spectral integration); pass the rest through.
 
-    The integrated signal is trimmed to its taper-free part. ``cutoff`` defaults to
-    :func:`default_cutoff`.
+    A displacement (or a rotation, or any other quantity) is never integrated: it is returned with
+    its mean removed. The integrated signal is trimmed to its taper-free part. ``cutoff`` defaults
+    to :func:`default_cutoff`.
 
-    Returns (displacement [m], integration report or ``None``).
+    Returns (displacement [m] (or the input's unit), integration report or ``None``).
     """
     x = np.asarray(x, dtype=float)
-    if kind == "displacement":
-        return x - x.mean(), None
+    if kind not in KINDS:
+        raise AnalysisError(f"input kind {kind!r}: allowed {', '.join(KINDS)}")
     if kind not in ("acceleration", "velocity"):
-        raise ValueError(f"input kind {kind!r}: allowed acceleration, velocity, displacement")
+        return x - x.mean(), None
     cutoff = cutoff or default_cutoff(x.size / sample_rate, shaft_frequency)
     y, report = integrate_spectral(x, sample_rate, 2 if kind == "acceleration" else 1, cutoff)
     valid = report.pop("valid")
     return y[valid], report
 
 
-def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency: float | None = None,
-             teeth: int | None = None, harmonics: int = 3, sideband_orders: int = 6,
-             baseline_residual_variance: float | None = None, cutoff: float | None = None) -> dict:
-    """Condition indicators, mesh harmonics and sideband families of one signal.
+def _line_tolerance(frequency: float, speed: SpeedEstimate, duration: float, spacing: float) -> float:
+    """Search half-width [Hz] around an expected line: two bins, or the speed's spread, below 0.45 spacing."""
+    _, prof = speed.profile(100)
+    spread = 0.5 * (prof.max() - prof.min()) / speed.frequency + 3 * speed.uncertainty / speed.frequency
+    return float(min(0.45 * spacing, max(2.0 / duration, frequency * spread)))
 
-    Parameters
-    ----------
-    x : ndarray
-        Samples in SI units of ``kind``.
-    sample_rate : float  [Hz]
-    kind : {"acceleration", "velocity", "displacement"}
-    shaft_frequency : float, optional
-        Speed of the shaft carrying the gear of interest [Hz].
-    teeth : int, optional
-        Its number of teeth (mesh frequency ``z f_shaft``).
-    harmonics : int
-        Mesh harmonics examined.
-    sideband_orders : int
-        Sideband orders examined per harmonic (spacing = the shaft frequency).
-    baseline_residual_variance : float, optional
-        Variance of a healthy residual signal, for NA4*.
-    cutoff : float, optional
-        High-pass cut-off of the integration to displacement [Hz] (default :func:`default_cutoff`).
+
+def sideband_families(x, sample_rate: float, carrier: float, spacings: dict, speed: SpeedEstimate,
+                      max_order: int = 6, relative_threshold: float = 1e-3) -> list[dict]:
+    """Sideband families ``carrier -+ k s`` at each named spacing ``s`` [Hz], lines interpolated.
+
+    Every line is the interpolated peak (:func:`~geardyn.analysis.speed.interpolated_lines`)
+    within a tolerance of its expected frequency: two bins, widened by the speed's spread under
+    wander, at most 0.45 of the spacing. ``count`` is the number of consecutive orders whose lower
+    or upper line exceeds the larger of 10 x the floor (the median amplitude of the family's band,
+    FFT bins, leaving out every line's window) and ``relative_threshold`` x the carrier. ``ser`` is
+    the sideband energy ratio of the first three orders each side (Randall 2011, sect. 6.2).
 
     Returns
     -------
-    dict with ``indicators``, ``reasons`` (why an indicator is ``None``), ``mesh_harmonics``,
-    ``sidebands`` (one entry per harmonic found), ``displacement`` and ``integration``.
+    list of dict: ``spacing_name, harmonic_Hz, spacing_Hz, count, carrier_amplitude, carrier_Hz,
+    amplitudes`` (``[lower, upper]`` per order up to ``max(count, 3)``), ``frequencies_Hz``,
+    ``ser, noise_floor``.
+    """
+    duration = x.size / sample_rate
+    out = []
+    for name, spacing in spacings.items():
+        if not spacing > 0 or carrier - (max_order + 1) * spacing <= 0 or carrier + (max_order + 1) * spacing >= \
+                sample_rate / 2:
+            continue
+        k = np.arange(1, max_order + 1)
+        centres = np.concatenate([[carrier], carrier - k * spacing, carrier + k * spacing])
+        tol = _line_tolerance(carrier, speed, duration, spacing)
+        fr, amp = interpolated_lines(x, sample_rate, centres, tol)
+        f, a = amplitude_spectrum(x, sample_rate)
+        band = np.abs(f - carrier) <= (max_order + 1) * spacing
+        off = np.min(np.abs(f[:, None] - centres[None, :]), axis=1) > tol + 1.0 / duration
+        sel = band & off
+        floor = float(np.median(a[sel])) if sel.any() else float(np.median(a[band]))
+        carrier_amp, lower, upper = amp[0], amp[1:max_order + 1], amp[max_order + 1:]
+        level = max(10 * floor, relative_threshold * carrier_amp)
+        above = np.maximum(lower, upper) > level
+        count = int(np.argmin(above)) if not above.all() else max_order
+        kk = max(count, 3)
+        out.append({
+            "spacing_name": name, "harmonic_Hz": float(carrier), "spacing_Hz": float(spacing), "count": count,
+            "carrier_Hz": float(fr[0]), "carrier_amplitude": float(carrier_amp),
+            "amplitudes": [[float(lo), float(up)] for lo, up in zip(lower[:kk], upper[:kk])],
+            "frequencies_Hz": [[float(lo), float(up)] for lo, up in zip(fr[1:kk + 1], fr[max_order + 1:max_order + 1 + kk])],
+            "ser": float((lower[:3].sum() + upper[:3].sum()) / carrier_amp) if carrier_amp > 0 else None,
+            "noise_floor": floor,
+        })
+    return out
+
+
+def tsa_signals(x, sample_rate: float, speed: SpeedEstimate, teeth: int, points: int | None = None,
+                interpolation: str = "sinc"):
+    """The order-tracked TSA of a record (:func:`~geardyn.analysis.tsa.time_synchronous_average`)."""
+    return time_synchronous_average(x, sample_rate, speed=speed, teeth=teeth, points=points,
+                                    interpolation=interpolation)
+
+
+def resolve_speed(x, sample_rate: float, shaft_frequency: float, teeth: int | None, *, speed=None, tach=None,
+                  pulses_per_revolution: int = 1, speed_window: float = 0.03, track: bool = True) -> tuple:
+    """The :class:`SpeedEstimate` a diagnosis uses, and a note when it fell back to the nominal speed.
+
+    In order of precedence: ``speed`` as given; the tachometer ``tach``; the record's own mesh
+    harmonics (:func:`~geardyn.analysis.speed.estimate_speed`, within ``+- speed_window``); the
+    nominal ``shaft_frequency`` when ``track`` is off or no line stands above the floor.
+    """
+    if speed is not None:
+        return speed, None
+    if tach is not None:
+        return speed_from_tacho(tach, sample_rate, pulses_per_revolution), None
+    nominal = SpeedEstimate(float(shaft_frequency), 0.0, "nominal", "the nominal speed, taken as exact", None,
+                            slice(0, len(x)), float(sample_rate), float(shaft_frequency))
+    if not track:
+        return nominal, None
+    try:
+        return estimate_speed(x, sample_rate, shaft_frequency, teeth, window=speed_window), None
+    except AnalysisError as err:
+        return nominal, f"speed not estimated ({err}); the nominal speed is used"
+
+
+def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency: float | None = None,
+             teeth: int | None = None, harmonics: int = 3, sideband_orders: int = 6,
+             baseline_residual_variance: float | None = None, cutoff: float | None = None, *,
+             baseline_residuals=(), speed: SpeedEstimate | None = None, tach=None, pulses_per_revolution: int = 1,
+             speed_window: float = 0.03, track: bool = True, spacings: dict | None = None,
+             points: int | None = None, interpolation: str = "sinc") -> dict:
+    """Speed, condition indicators, mesh harmonics and sideband families of one signal.
+
+    With a nominal shaft speed and the number of teeth, the actual speed is measured first
+    (:func:`resolve_speed`), the record is order-tracked to the angle domain on it (band-limited
+    resampling, :mod:`geardyn.analysis.order_tracking`), and every TSA-based indicator uses that
+    resampled signal. Mesh harmonics and sidebands are searched at the measured speed and their
+    peaks interpolated between bins.
+
+    Parameters
+    ----------
+    x : ndarray, shape (N,)
+        Samples in SI units of ``kind``.
+    sample_rate : float  [Hz]
+    kind : {"acceleration", "velocity", "displacement", "rotation", "other"}
+        Only accelerations and velocities are integrated to displacement.
+    shaft_frequency : float, optional
+        Nominal speed of the shaft carrying the gear of interest [Hz].
+    teeth : int, optional
+        Its number of teeth (mesh order).
+    harmonics : int
+        Mesh harmonics examined.
+    sideband_orders : int
+        Sideband orders examined per harmonic and spacing.
+    baseline_residual_variance : float, optional
+        Variance (per sample) of a healthy residual signal, for NA4* (Decker 2002).
+    cutoff : float, optional
+        High-pass cut-off of the integration to displacement [Hz] (default :func:`default_cutoff`).
+    baseline_residuals : sequence of ndarray
+        Residual signals of healthy records (same ``points``): the NA4 run ensemble, and, when
+        ``baseline_residual_variance`` is not given, their mean variance for NA4*.
+    speed : SpeedEstimate, optional
+        A speed already measured (skips the estimate).
+    tach : ndarray, optional
+        A tachometer channel sampled with ``x``; ``pulses_per_revolution`` pulses per turn.
+    speed_window : float
+        Search half-width of the speed estimate, a fraction of the nominal speed (0.03 = +-3 %).
+    track : bool
+        Estimate the speed (otherwise the nominal speed is taken as exact).
+    spacings : dict, optional
+        Sideband spacings at the *nominal* speed, ``{name: Hz}``, rescaled by the measured speed
+        (default: the shaft of the gear of interest only).
+    points : int, optional
+        Samples per revolution of the TSA.
+    interpolation : {"sinc", "linear"}
+
+    Returns
+    -------
+    dict with ``speed_rpm, speed_source, speed_uncertainty_rpm, speed`` (details), ``indicators``,
+    ``reasons`` (why an indicator is ``None``), ``mesh_harmonics``, ``sidebands`` (families),
+    ``displacement`` and ``integration``.
     """
     x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size < 16 or not np.all(np.isfinite(x)):
+        raise AnalysisError("the signal must be one-dimensional, of at least 16 finite samples")
     values, reasons = {}, {}
     for name, func in (("rms", ind.rms), ("peak_to_peak", ind.peak_to_peak), ("crest_factor", ind.crest_factor),
                        ("kurtosis", ind.kurtosis)):
         values[name] = func(x - x.mean()) if name != "peak_to_peak" else func(x)
     tsa_names = ("fm0", "fm4", "m6a", "m8a", "na4", "na4_star", "nb4", "er", "ser")
-    f, a = amplitude_spectrum(x, sample_rate)
-    harm, sides = [], []
+    harm, sides, speed_info, tsa = [], [], {}, None
+    duration = x.size / sample_rate
     if shaft_frequency is None or teeth is None:
         for name in tsa_names:
             values[name], reasons[name] = None, "needs the shaft speed and the number of teeth (--rpm, --teeth)"
     else:
-        fm = teeth * shaft_frequency
-        harm = [{"harmonic": h, "frequency_Hz": fh, "amplitude": amp}
-                for h, fh, amp in mesh_harmonics(f, a, fm, harmonics)]
+        speed, note = resolve_speed(x, sample_rate, shaft_frequency, teeth, speed=speed, tach=tach,
+                                    pulses_per_revolution=pulses_per_revolution, speed_window=speed_window,
+                                    track=track)
+        speed_info = speed.summary()
+        if note:
+            speed_info["speed_note"] = note
+        f_s = speed.frequency
+        scale = f_s / shaft_frequency
+        spacings = {"shaft": shaft_frequency} if spacings is None else spacings
+        spacings = {k: v * scale for k, v in spacings.items()}
+        fm = teeth * f_s
+        expected = fm * np.arange(1, harmonics + 1)
+        expected = expected[expected < 0.49 * sample_rate]
+        if expected.size:
+            tol = _line_tolerance(fm, speed, duration, f_s)
+            pf, pa = interpolated_lines(x, sample_rate, expected, tol)
+            f, a = amplitude_spectrum(x, sample_rate)
+            for h, (fh, peak_f, amp) in enumerate(zip(expected, pf, pa), start=1):
+                band = (np.abs(f - fh) <= 0.5 * f_s) & (np.abs(f - fh) > tol + 1.0 / duration)
+                floor = float(np.median(a[band])) if band.any() else 0.0
+                harm.append({"harmonic": h, "frequency_Hz": float(fh), "peak_Hz": float(peak_f),
+                             "amplitude": float(amp), "noise_floor": floor,
+                             "snr": float(amp / floor) if floor > 0 else None})
         for h in harm:
-            fam = sideband_family(f, a, h["frequency_Hz"], shaft_frequency, sideband_orders)
-            if h["amplitude"] > 10 * fam["noise_floor"]:
-                sides.append(fam)
-        duration = x.size / sample_rate
-        if duration * shaft_frequency < 2:
+            if h["snr"] is None or h["snr"] > 10:
+                sides += sideband_families(x, sample_rate, h["frequency_Hz"], spacings, speed, sideband_orders)
+        revolutions = duration * f_s
+        if revolutions < 2:
             for name in tsa_names:
                 values[name], reasons[name] = None, "the record holds fewer than two shaft revolutions"
         else:
-            tsa = time_synchronous_average(x, sample_rate, shaft_frequency=shaft_frequency, teeth=teeth)
+            tsa = tsa_signals(x, sample_rate, speed, teeth, points, interpolation)
             d, r = tsa.difference, tsa.residual
             values["fm0"] = ind.fm0(tsa.signal, tsa.mesh_harmonic_amplitudes())
-            values["fm4"], values["m6a"], values["m8a"] = ind.fm4(d), ind.m6a(d), ind.m8a(d)
-            values["na4"] = ind.na4(r)
-            reasons["na4"] = "no run ensemble: the variance of this run (NA4 = residual kurtosis)"
-            if baseline_residual_variance:
-                values["na4_star"] = ind.na4_star(r, baseline_residual_variance)
+            level = ind.rms(tsa.signal - tsa.signal.mean())
+            if ind.rms(d) < ZERO_DIFFERENCE * level:
+                for name in ("fm4", "m6a", "m8a", "er"):
+                    values[name] = None
+                    reasons[name] = ("the difference signal is zero to the resampling's accuracy "
+                                     f"(rms below {ZERO_DIFFERENCE:g} of the TSA's): nothing but regular meshing")
             else:
-                values["na4_star"], reasons["na4_star"] = None, "needs a healthy baseline (--baseline FILE)"
+                values["fm4"], values["m6a"], values["m8a"] = ind.fm4(d), ind.m6a(d), ind.m8a(d)
+                values["er"] = ind.energy_ratio(d, tsa.regular_meshing)
+            baselines = [np.asarray(b, dtype=float) for b in baseline_residuals]
+            if any(b.size != r.size for b in baselines):
+                raise AnalysisError(f"baseline residuals must have {r.size} points per revolution, like this record")
+            if ind.rms(r) < ZERO_DIFFERENCE * level:
+                values["na4"], values["na4_star"] = None, None
+                reasons["na4"] = reasons["na4_star"] = ("the residual signal is zero to the resampling's accuracy "
+                                                        f"(rms below {ZERO_DIFFERENCE:g} of the TSA's)")
+            else:
+                values["na4"] = ind.na4(r, baselines)
+                reasons["na4"] = (f"run ensemble of {len(baselines)} baseline record(s) and this one" if baselines
+                                  else "no run ensemble: the variance of this run (NA4 = residual kurtosis)")
+                variance = baseline_residual_variance or (float(np.mean([np.var(b) for b in baselines]))
+                                                          if baselines else None)
+                if variance:
+                    values["na4_star"] = ind.na4_star(r, variance)
+                else:
+                    values["na4_star"], reasons["na4_star"] = None, "needs a healthy baseline (--baseline FILE)"
             spec = np.fft.rfft(tsa.signal)
             orders = np.arange(spec.size)
             band = np.abs(orders - teeth) <= max(1, teeth // 2)
             values["nb4"] = ind.nb4(np.fft.irfft(np.where(band, spec, 0), n=tsa.signal.size))
-            values["er"] = ind.energy_ratio(d, tsa.regular_meshing)
-            values["ser"] = sides[0]["ser"] if sides else None
-            if not sides:
-                reasons["ser"] = "no mesh harmonic above the noise floor"
+        own = [s for s in sides if s["spacing_name"] == next(iter(spacings))]
+        values["ser"] = own[0]["ser"] if own else None
+        if not own:
+            reasons["ser"] = "no mesh harmonic above the noise floor"
     disp, report = to_displacement(x, sample_rate, kind, cutoff, shaft_frequency)
-    return {
+    out = {}
+    if speed_info:
+        out.update({k: speed_info[k] for k in ("speed_rpm", "speed_source", "speed_uncertainty_rpm")})
+        out["speed"] = speed_info
+    out.update({
         "indicators": values,
         "reasons": reasons,
         "mesh_harmonics": harm,
         "sidebands": sides,
-        "displacement": {"max_um": float(np.abs(disp).max() * 1e6), "peak_to_peak_um": float(np.ptp(disp) * 1e6),
-                         "rms_um": float(np.sqrt(np.mean(disp**2)) * 1e6)},
         "integration": report,
         "sample_rate_Hz": float(sample_rate),
-        "duration_s": float(x.size / sample_rate),
-    }
+        "duration_s": float(duration),
+        "kind": kind,
+    })
+    if kind in ("acceleration", "velocity", "displacement"):
+        out["displacement"] = {"max_um": float(np.abs(disp).max() * 1e6), "peak_to_peak_um": float(np.ptp(disp) * 1e6),
+                               "rms_um": float(np.sqrt(np.mean(disp**2)) * 1e6)}
+    elif kind == "rotation":
+        out["rotation"] = {"max_urad": float(np.abs(disp).max() * 1e6), "peak_to_peak_urad": float(np.ptp(disp) * 1e6),
+                           "rms_urad": float(np.sqrt(np.mean(disp**2)) * 1e6)}
+    if tsa is not None:
+        out["tsa"] = {"revolutions": tsa.revolutions, "points": int(tsa.signal.size), "interpolation": interpolation}
+    return out
+
+
+def strongest_channel(results: dict) -> tuple[str | None, str]:
+    """The channel whose fault signature is strongest: the largest FM4, else NA4, else kurtosis.
+
+    ``results`` maps channel names to :func:`diagnose` outputs. Returns (channel, indicator used).
+    """
+    for name in ("fm4", "na4", "kurtosis"):
+        scored = {ch: r["indicators"].get(name) for ch, r in results.items()}
+        scored = {ch: v for ch, v in scored.items() if v is not None}
+        if scored:
+            return max(scored, key=scored.get), name
+    return None, ""
 
 
 def response_quantity(displacement, sample_rate: float, quantity: str, shaft_frequency: float | None = None,
@@ -146,11 +349,11 @@ def response_quantity(displacement, sample_rate: float, quantity: str, shaft_fre
         return float(np.sqrt(np.mean(x**2)))
     if quantity == "sideband":
         if shaft_frequency is None or mesh_frequency is None:
-            raise ValueError("the sideband quantity needs the shaft and mesh frequencies")
+            raise AnalysisError("the sideband quantity needs the shaft and mesh frequencies")
         f, a = amplitude_spectrum(x, sample_rate)
         fam = sideband_family(f, a, mesh_frequency, shaft_frequency, 1)
         return float(np.mean(fam["amplitudes"][0]))
-    raise ValueError(f"quantity {quantity!r}: allowed {', '.join(QUANTITIES)}")
+    raise AnalysisError(f"quantity {quantity!r}: allowed {', '.join(QUANTITIES)}")
 
 
 def comparison_table(labels, model_values, measured_values) -> list[dict]:

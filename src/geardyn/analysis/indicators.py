@@ -26,20 +26,20 @@ import numpy as np
 from scipy.signal import hilbert
 
 __all__ = [
-    "rms",
-    "peak_to_peak",
     "crest_factor",
-    "kurtosis",
+    "energy_ratio",
+    "envelope",
     "fm0",
     "fm4",
+    "kurtosis",
     "m6a",
     "m8a",
     "na4",
     "na4_star",
     "nb4",
-    "energy_ratio",
+    "peak_to_peak",
+    "rms",
     "sideband_energy_ratio",
-    "envelope",
 ]
 
 

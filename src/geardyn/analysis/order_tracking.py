@@ -28,10 +28,10 @@ import numpy as np
 
 from geardyn.analysis.errors import AnalysisError
 
-__all__ = ["bandlimited_interpolate", "angle_domain", "INTERPOLATIONS"]
+__all__ = ["INTERPOLATIONS", "angle_domain", "bandlimited_interpolate"]
 
 INTERPOLATIONS = ("sinc", "linear")
-#: Half-length of the interpolation kernel [samples]; the first and last this many samples are not resampled.
+#: Half-length of the interpolation kernel [samples].
 SINC_HALF_WIDTH = 32
 
 
@@ -45,8 +45,9 @@ def bandlimited_interpolate(signal, sample_rate: float, times, half_width: int =
         Samples at ``n / sample_rate``.
     sample_rate : float  [Hz]
     times : ndarray, shape (M,)  [s]
-        Instants within ``[0, (N - 1) / fs]``; beyond ``half_width`` samples from the ends the
-        kernel is truncated (treated as zeros outside the record).
+        Instants within ``[0, (N - 1) / fs]``. Within ``half_width`` samples of an end the kernel
+        shrinks to the samples available, its weights normalised to sum 1 (exact at sample
+        instants, no better than linear at the very end).
     half_width : int
         Kernel half-length [samples].
     beta : float
@@ -65,7 +66,10 @@ def bandlimited_interpolate(signal, sample_rate: float, times, half_width: int =
     if int(half_width) != half_width or half_width < 2:
         raise AnalysisError(f"half_width = {half_width!r} must be a whole number >= 2")
     u = times * sample_rate
-    base = np.floor(u).astype(int)
+    base = np.clip(np.floor(u).astype(int), 0, max(x.size - 2, 0))
+    # within half_width samples of an end the kernel shrinks to the samples there are, and its
+    # weights are normalised to sum 1 (exact on sample instants, about linear at the very end)
+    reach = np.clip(np.minimum(base + 1, x.size - 1 - base), 1, half_width)
     taps = np.arange(-half_width + 1, half_width + 1)
     norm = np.i0(beta)
     padded = np.concatenate([np.zeros(half_width), x, np.zeros(half_width + 1)])
@@ -74,8 +78,13 @@ def bandlimited_interpolate(signal, sample_rate: float, times, half_width: int =
         sl = slice(start, start + chunk)
         idx = base[sl, None] + taps[None, :]
         d = u[sl, None] - idx
-        window = np.i0(beta * np.sqrt(np.clip(1 - (d / half_width) ** 2, 0, None))) / norm
-        out[sl] = np.sum(padded[idx + half_width] * np.sinc(d) * window, axis=1)
+        hw = reach[sl, None].astype(float)
+        window = np.where(np.abs(d) < hw, np.i0(beta * np.sqrt(np.clip(1 - (d / hw) ** 2, 0, None))) / norm, 0.0)
+        kernel = np.sinc(d) * window
+        short = reach[sl] < half_width
+        if short.any():
+            kernel[short] /= kernel[short].sum(axis=1, keepdims=True)
+        out[sl] = np.sum(padded[idx + half_width] * kernel, axis=1)
     return out
 
 
@@ -87,7 +96,9 @@ def angle_domain(signal, sample_rate: float, angle, points: int, valid: slice | 
     steps lie inside the ``valid`` samples is kept. The instants of the angle steps come from inverting the
     (increasing) angle by linear interpolation between samples - the angle is smooth on that scale
     - and the signal is evaluated there by :func:`bandlimited_interpolate` (``"sinc"``) or by
-    straight lines (``"linear"``).
+    straight lines (``"linear"``). When every step falls on a sample (a speed commensurate with
+    the sample rate) the samples are taken as they are; otherwise, with ``"sinc"``, a revolution
+    that would need samples within :data:`SINC_HALF_WIDTH` of an end is left out.
 
     Parameters
     ----------
@@ -115,19 +126,23 @@ def angle_domain(signal, sample_rate: float, angle, points: int, valid: slice | 
         raise AnalysisError(f"points = {points!r} per revolution must be a whole number >= 8")
     valid = valid or slice(0, x.size)
     lo, hi = valid.start or 0, (x.size if valid.stop is None else valid.stop) - 1
-    if method == "sinc":     # the kernel must not reach past the record's ends
-        lo, hi = max(lo, SINC_HALF_WIDTH), min(hi, x.size - 1 - SINC_HALF_WIDTH)
-    th = theta[lo:hi + 1]
-    if th.size < 2 or np.any(np.diff(th) <= 0):
-        raise AnalysisError("the shaft angle must increase from sample to sample (a positive speed)")
-    k0, k1 = (int(np.ceil(th[0] / (2 * np.pi) - 1e-9)),
-              int(np.floor(th[-1] / (2 * np.pi) + 1.0 / points + 1e-9)))    # the last step may be the last sample
-    if k1 - k0 < 1:
-        raise AnalysisError("the signal holds no complete revolution")
-    targets = 2 * np.pi * (k0 + np.arange((k1 - k0) * points) / points)
-    t = np.interp(targets, th, (np.arange(th.size) + lo) / sample_rate)
+    def instants(lo, hi):
+        th = theta[lo:hi + 1]
+        if th.size < 2 or np.any(np.diff(th) <= 0):
+            raise AnalysisError("the shaft angle must increase from sample to sample (a positive speed)")
+        k0 = int(np.ceil(th[0] / (2 * np.pi) - 1e-9))
+        k1 = int(np.floor(th[-1] / (2 * np.pi) + 1.0 / points + 1e-9))    # the last step may be the last sample
+        if k1 - k0 < 1:
+            raise AnalysisError("the signal holds no complete revolution")
+        targets = 2 * np.pi * (k0 + np.arange((k1 - k0) * points) / points)
+        return np.interp(targets, th, (np.arange(th.size) + lo) / sample_rate), k1 - k0
+
+    t, revs = instants(lo, hi)
+    u = t * sample_rate
+    if np.all(np.abs(u - np.round(u)) < 1e-6):          # every step on a sample: the samples themselves
+        return x[np.round(u).astype(int)].reshape(revs, points)
     if method == "linear":
-        y = np.interp(t, np.arange(x.size) / sample_rate, x)
-    else:
-        y = bandlimited_interpolate(x, sample_rate, t)
-    return y.reshape(k1 - k0, points)
+        return np.interp(t, np.arange(x.size) / sample_rate, x).reshape(revs, points)
+    # revolutions whose kernel would run off the record are left out
+    t, revs = instants(max(lo, SINC_HALF_WIDTH), min(hi, x.size - 1 - SINC_HALF_WIDTH))
+    return bandlimited_interpolate(x, sample_rate, t).reshape(revs, points)

@@ -41,8 +41,15 @@ import numpy as np
 
 from geardyn.analysis.errors import AnalysisError
 
-__all__ = ["SpeedEstimate", "zoom_spectrum", "interpolated_peak", "interpolated_lines", "estimate_speed",
-           "speed_from_tacho", "demodulated_angle"]
+__all__ = [
+    "SpeedEstimate",
+    "demodulated_angle",
+    "estimate_speed",
+    "interpolated_lines",
+    "interpolated_peak",
+    "speed_from_tacho",
+    "zoom_spectrum",
+]
 
 
 def _signal(x, name: str = "signal", minimum: int = 16) -> np.ndarray:
@@ -221,7 +228,7 @@ class SpeedEstimate:
             return t, np.full(2, self.frequency)
         th = self.angle[self.valid]
         t = (np.arange(th.size) + (self.valid.start or 0)) / self.sample_rate
-        m = max(1, int(round(self.sample_rate / self.frequency)))
+        m = max(1, round(self.sample_rate / self.frequency))
         if th.size <= m + 1:
             return t[[0, -1]], np.full(2, self.frequency)
         f = (th[m:] - th[:-m]) / (2 * np.pi * m / self.sample_rate)
@@ -231,7 +238,7 @@ class SpeedEstimate:
 
     def summary(self) -> dict:
         """JSON-ready: ``speed_rpm``, ``speed_source``, ``speed_uncertainty_rpm``, the method and the lines."""
-        t, f = self.profile(50)
+        _t, f = self.profile(50)
         out = {"speed_rpm": self.rpm, "speed_source": self.source, "speed_uncertainty_rpm": self.uncertainty_rpm,
                "speed_method": self.method,
                "speed_variation_percent": float((f.max() - f.min()) / self.frequency * 100)}
@@ -288,7 +295,7 @@ def demodulated_angle(signal, sample_rate: float, carrier: float, order: float, 
     phi = np.unwrap(np.angle(z))
     # angle 0 at the first sample: a straight line through the phase of the first valid revolution,
     # extrapolated back over the edge (whose phase the band-pass distorts); the same at the end
-    m = max(3, int(round(fs * order / carrier)))
+    m = max(3, round(fs * order / carrier))
     t = np.arange(n) / fs
     head, tail = np.arange(edge, edge + m), np.arange(n - edge - m, n - edge)
     p0, p1 = np.polyfit(t[head], phi[head], 1), np.polyfit(t[tail], phi[tail], 1)
@@ -395,7 +402,7 @@ def estimate_speed(signal, sample_rate: float, nominal: float, teeth: int | None
     best = max(usable, key=lambda ln: ln["order"] * ln["snr"])
     first = best["frequency_Hz"] / best["order"]
     half = 0.45 * first if half_band is None else half_band
-    per_rev = int(round(fs / first))
+    per_rev = round(fs / first)
     mesh = sorted((ln for ln in usable if ln["label"].startswith("mesh")), key=lambda ln: ln["order"])
     if mesh:   # the lowest usable harmonic spreads least under speed wander: it fixes the centre of the others
         theta, valid = demodulated_angle(x, fs, mesh[0]["frequency_Hz"], mesh[0]["order"], half)

@@ -160,7 +160,7 @@ def rig_signal(duration: float = 4.0, sample_rate: float = 20000.0, rpm: float =
         raise AnalysisError(f"rig_signal: teeth = {teeth!r} must be a whole number >= 1")
     if resonance >= 0.5 * sample_rate:
         raise AnalysisError(f"rig_signal: resonance = {resonance:g} Hz must lie below half the sample rate")
-    n = int(round(duration * sample_rate))
+    n = round(duration * sample_rate)
     t = np.arange(n) / sample_rate
     f_mean = rpm / 60.0 * (1.0 - slip)
     wf = 2 * np.pi * wander_frequency

@@ -31,7 +31,7 @@ import numpy as np
 from geardyn.analysis.errors import AnalysisError
 from geardyn.analysis.order_tracking import angle_domain
 
-__all__ = ["revolution_times", "angle_resample", "TSA", "time_synchronous_average", "order_spectrum"]
+__all__ = ["TSA", "angle_resample", "order_spectrum", "revolution_times", "time_synchronous_average"]
 
 
 def revolution_times(tach=None, sample_rate: float | None = None, pulses_per_revolution: int = 1,
