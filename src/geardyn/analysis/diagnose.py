@@ -18,7 +18,7 @@ from geardyn.analysis.speed import (
     interpolated_lines,
     speed_from_tacho,
 )
-from geardyn.analysis.tsa import time_synchronous_average
+from geardyn.analysis.tsa import TSA, resampled_revolutions
 
 __all__ = [
     "KINDS",
@@ -70,66 +70,65 @@ def to_displacement(x, sample_rate: float, kind: str, cutoff: float | None = Non
     return y[valid], report
 
 
-def _line_tolerance(frequency: float, speed: SpeedEstimate, duration: float, spacing: float) -> float:
-    """Search half-width [Hz] around an expected line: two bins, or the speed's spread, below 0.45 spacing."""
-    _, prof = speed.profile(100)
-    spread = 0.5 * (prof.max() - prof.min()) / speed.frequency + 3 * speed.uncertainty / speed.frequency
-    return float(min(0.45 * spacing, max(2.0 / duration, frequency * spread)))
+def _tolerance(position: float, resolution: float, relative: float, spacing: float) -> float:
+    """Search half-width around an expected line: two bins, or the speed's relative uncertainty
+    ``relative`` times the line's position, at most 0.45 of the spacing (same unit as ``position``)."""
+    return float(min(0.45 * spacing, max(2.0 * resolution, position * relative)))
 
 
-def sideband_families(x, sample_rate: float, carrier: float, spacings: dict, speed: SpeedEstimate,
-                      max_order: int = 6, relative_threshold: float = 1e-3) -> list[dict]:
-    """Sideband families ``carrier -+ k s`` at each named spacing ``s`` [Hz], lines interpolated.
+def sideband_families(y, rate: float, carrier: float, spacings: dict, *, to_hz: float = 1.0,
+                      relative: float = 0.0, max_order: int = 6, relative_threshold: float = 1e-3) -> list[dict]:
+    """Sideband families ``carrier -+ k s`` at each named spacing ``s``, every line interpolated.
 
-    Every line is the interpolated peak (:func:`~geardyn.analysis.speed.interpolated_lines`)
-    within a tolerance of its expected frequency: two bins, widened by the speed's spread under
-    wander, at most 0.45 of the spacing. ``count`` is the number of consecutive orders whose lower
-    or upper line exceeds the larger of 10 x the floor (the median amplitude of the family's band,
-    FFT bins, leaving out every line's window) and ``relative_threshold`` x the carrier. ``ser`` is
-    the sideband energy ratio of the first three orders each side (Randall 2011, sect. 6.2).
+    Works in the time domain (``y`` sampled at ``rate`` [Hz], positions in Hz, ``to_hz = 1``) or
+    in the angle domain (``y`` order-tracked, ``rate`` = samples per revolution, positions in
+    shaft orders, ``to_hz`` = the mean shaft speed [Hz]), where a wandering speed no longer smears
+    the lines. Every line is the interpolated peak (:func:`~geardyn.analysis.speed.interpolated_lines`)
+    within two bins of its expected position (or ``relative`` times the position, at most 0.45 of
+    the spacing). ``count`` is the number of consecutive orders whose lower or upper line exceeds
+    the larger of 10 x the floor (the median amplitude of the family's band, FFT bins, leaving out
+    every line's window) and ``relative_threshold`` x the carrier. ``ser`` is the sideband energy
+    ratio of the first three orders on each side (Randall 2011, sect. 6.2).
 
     Returns
     -------
-    list of dict: ``spacing_name, harmonic_Hz, spacing_Hz, count, carrier_amplitude, carrier_Hz,
+    list of dict: ``spacing_name, harmonic_Hz, spacing_Hz, count, carrier_Hz, carrier_amplitude,
     amplitudes`` (``[lower, upper]`` per order up to ``max(count, 3)``), ``frequencies_Hz``,
-    ``ser, noise_floor``.
+    ``ser, noise_floor, floor_ratio`` (each line over the floor).
     """
-    duration = x.size / sample_rate
+    y = np.asarray(y, dtype=float)
+    resolution = rate / y.size
+    f, a = amplitude_spectrum(y, rate)
     out = []
     for name, spacing in spacings.items():
-        if not spacing > 0 or carrier - (max_order + 1) * spacing <= 0 or carrier + (max_order + 1) * spacing >= \
-                sample_rate / 2:
+        if not spacing > 0 or carrier - (max_order + 1) * spacing <= 0 or \
+                carrier + (max_order + 1) * spacing >= rate / 2:
             continue
         k = np.arange(1, max_order + 1)
         centres = np.concatenate([[carrier], carrier - k * spacing, carrier + k * spacing])
-        tol = _line_tolerance(carrier, speed, duration, spacing)
-        fr, amp = interpolated_lines(x, sample_rate, centres, tol)
-        f, a = amplitude_spectrum(x, sample_rate)
+        tol = _tolerance(carrier, resolution, relative, spacing)
+        fr, amp = interpolated_lines(y, rate, centres, tol)
         band = np.abs(f - carrier) <= (max_order + 1) * spacing
-        off = np.min(np.abs(f[:, None] - centres[None, :]), axis=1) > tol + 1.0 / duration
+        off = np.min(np.abs(f[:, None] - centres[None, :]), axis=1) > tol + resolution
         sel = band & off
         floor = float(np.median(a[sel])) if sel.any() else float(np.median(a[band]))
         carrier_amp, lower, upper = amp[0], amp[1:max_order + 1], amp[max_order + 1:]
         level = max(10 * floor, relative_threshold * carrier_amp)
         above = np.maximum(lower, upper) > level
-        count = int(np.argmin(above)) if not above.all() else max_order
+        count = max_order if above.all() else int(np.argmin(above))
         kk = max(count, 3)
         out.append({
-            "spacing_name": name, "harmonic_Hz": float(carrier), "spacing_Hz": float(spacing), "count": count,
-            "carrier_Hz": float(fr[0]), "carrier_amplitude": float(carrier_amp),
+            "spacing_name": name, "harmonic_Hz": float(carrier * to_hz), "spacing_Hz": float(spacing * to_hz),
+            "count": count, "carrier_Hz": float(fr[0] * to_hz), "carrier_amplitude": float(carrier_amp),
             "amplitudes": [[float(lo), float(up)] for lo, up in zip(lower[:kk], upper[:kk])],
-            "frequencies_Hz": [[float(lo), float(up)] for lo, up in zip(fr[1:kk + 1], fr[max_order + 1:max_order + 1 + kk])],
+            "frequencies_Hz": [[float(lo * to_hz), float(up * to_hz)]
+                               for lo, up in zip(fr[1:kk + 1], fr[max_order + 1:max_order + 1 + kk])],
             "ser": float((lower[:3].sum() + upper[:3].sum()) / carrier_amp) if carrier_amp > 0 else None,
             "noise_floor": floor,
+            "floor_ratio": [[float(lo / floor), float(up / floor)] if floor > 0 else [None, None]
+                            for lo, up in zip(lower[:kk], upper[:kk])],
         })
     return out
-
-
-def tsa_signals(x, sample_rate: float, speed: SpeedEstimate, teeth: int, points: int | None = None,
-                interpolation: str = "sinc"):
-    """The order-tracked TSA of a record (:func:`~geardyn.analysis.tsa.time_synchronous_average`)."""
-    return time_synchronous_average(x, sample_rate, speed=speed, teeth=teeth, points=points,
-                                    interpolation=interpolation)
 
 
 def resolve_speed(x, sample_rate: float, shaft_frequency: float, teeth: int | None, *, speed=None, tach=None,
@@ -165,8 +164,9 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
     With a nominal shaft speed and the number of teeth, the actual speed is measured first
     (:func:`resolve_speed`), the record is order-tracked to the angle domain on it (band-limited
     resampling, :mod:`geardyn.analysis.order_tracking`), and every TSA-based indicator uses that
-    resampled signal. Mesh harmonics and sidebands are searched at the measured speed and their
-    peaks interpolated between bins.
+    resampled signal. Mesh harmonics and sidebands are searched at the measured speed, in the
+    order-tracked record (where a wandering speed smears no line; positions converted to Hz with
+    the mean speed), and their peaks interpolated between bins.
 
     Parameters
     ----------
@@ -235,28 +235,39 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
         scale = f_s / shaft_frequency
         spacings = {"shaft": shaft_frequency} if spacings is None else spacings
         spacings = {k: v * scale for k, v in spacings.items()}
-        fm = teeth * f_s
-        expected = fm * np.arange(1, harmonics + 1)
-        expected = expected[expected < 0.49 * sample_rate]
+        revolutions = duration * f_s
+        relative = 3 * speed.uncertainty / f_s
+        if revolutions >= 2:      # lines in the angle domain: order-tracked, a wandering speed smears nothing
+            revs, points = resampled_revolutions(x, sample_rate, speed=speed, points=points, interpolation=interpolation)
+            y, rate, to_hz, unit = revs.ravel(), float(points), f_s, f_s     # positions in shaft orders
+            domain = f"order-tracked ({revs.shape[0]} revolutions, {points} points each)"
+        else:
+            y, rate, to_hz, unit = x, float(sample_rate), 1.0, 1.0           # positions in Hz
+            domain = "time (fewer than two revolutions)"
+        expected = teeth * f_s / unit * np.arange(1, harmonics + 1)
+        expected = expected[expected * to_hz < 0.49 * sample_rate]
+        expected = expected[expected < 0.49 * rate]
         if expected.size:
-            tol = _line_tolerance(fm, speed, duration, f_s)
-            pf, pa = interpolated_lines(x, sample_rate, expected, tol)
-            f, a = amplitude_spectrum(x, sample_rate)
-            for h, (fh, peak_f, amp) in enumerate(zip(expected, pf, pa), start=1):
-                band = (np.abs(f - fh) <= 0.5 * f_s) & (np.abs(f - fh) > tol + 1.0 / duration)
+            resolution = rate / y.size
+            tol = _tolerance(expected[0], resolution, relative, f_s / unit)
+            pf, pa = interpolated_lines(y, rate, expected, tol)
+            f, a = amplitude_spectrum(y, rate)
+            for h, (pos, peak, amp) in enumerate(zip(expected, pf, pa), start=1):
+                band = (np.abs(f - pos) <= 0.5 * f_s / unit) & (np.abs(f - pos) > tol + resolution)
                 floor = float(np.median(a[band])) if band.any() else 0.0
-                harm.append({"harmonic": h, "frequency_Hz": float(fh), "peak_Hz": float(peak_f),
+                harm.append({"harmonic": h, "frequency_Hz": float(pos * to_hz), "peak_Hz": float(peak * to_hz),
                              "amplitude": float(amp), "noise_floor": floor,
                              "snr": float(amp / floor) if floor > 0 else None})
-        for h in harm:
+        for h, pos in zip(harm, expected):
             if h["snr"] is None or h["snr"] > 10:
-                sides += sideband_families(x, sample_rate, h["frequency_Hz"], spacings, speed, sideband_orders)
-        revolutions = duration * f_s
+                sides += sideband_families(y, rate, pos, {k: v / unit for k, v in spacings.items()}, to_hz=to_hz,
+                                           relative=relative, max_order=sideband_orders)
+        speed_info["lines_domain"] = domain
         if revolutions < 2:
             for name in tsa_names:
                 values[name], reasons[name] = None, "the record holds fewer than two shaft revolutions"
         else:
-            tsa = tsa_signals(x, sample_rate, speed, teeth, points, interpolation)
+            tsa = TSA(revs.mean(axis=0), revs.shape[0], teeth)
             d, r = tsa.difference, tsa.residual
             values["fm0"] = ind.fm0(tsa.signal, tsa.mesh_harmonic_amplitudes())
             level = ind.rms(tsa.signal - tsa.signal.mean())

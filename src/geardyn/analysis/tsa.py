@@ -31,7 +31,14 @@ import numpy as np
 from geardyn.analysis.errors import AnalysisError
 from geardyn.analysis.order_tracking import angle_domain
 
-__all__ = ["TSA", "angle_resample", "order_spectrum", "revolution_times", "time_synchronous_average"]
+__all__ = [
+    "TSA",
+    "angle_resample",
+    "order_spectrum",
+    "resampled_revolutions",
+    "revolution_times",
+    "time_synchronous_average",
+]
 
 
 def revolution_times(tach=None, sample_rate: float | None = None, pulses_per_revolution: int = 1,
@@ -155,6 +162,18 @@ def _revolutions(x, sample_rate, tach, pulses_per_revolution, shaft_frequency, s
     per_rev = sample_rate * np.median(np.diff(starts))
     points = points or int(2 ** np.ceil(np.log2(per_rev)))
     return angle_resample(x, sample_rate, starts, points, interpolation), points
+
+
+def resampled_revolutions(signal, sample_rate: float, *, tach=None, pulses_per_revolution: int = 1,
+                          shaft_frequency: float | None = None, speed=None, points: int | None = None,
+                          interpolation: str = "sinc"):
+    """The record in the angle domain, one row per revolution (what the TSA averages).
+
+    Same inputs as :func:`time_synchronous_average`. Returns (ndarray shape (revolutions,
+    points) [signal unit], points per revolution).
+    """
+    x = np.asarray(signal, dtype=float)
+    return _revolutions(x, sample_rate, tach, pulses_per_revolution, shaft_frequency, speed, points, interpolation)
 
 
 def time_synchronous_average(signal, sample_rate: float, *, tach=None, pulses_per_revolution: int = 1,
