@@ -370,34 +370,63 @@ class SimulationResult(Result):
 
     to_dict = summary
 
-    def to_dataset(self):
-        """:class:`xarray.Dataset` with dims ``time``, ``dof`` and ``mesh``; attributes carry the case."""
+    def to_dataset(self, faults: dict | None = None, run: dict | None = None):
+        """:class:`xarray.Dataset`: one CF unit per variable, and the run's provenance in the attributes.
+
+        Variables ``displacement`` (translational DOFs [m], dim ``translation``), ``rotation``
+        (rotational DOFs [rad], dim ``rotation_dof``), ``dte`` [m] and ``mesh_force`` [N] over
+        ``mesh``; the coordinate ``dof`` lists every DOF in model order. Attributes:
+        ``geardyn_version``, ``case``, ``case_json``, ``faults`` (in words) and ``faults_json``
+        (``{stage: [ToothFault]}``, as passed), ``options_json`` (the model's DynamicsOptions),
+        ``model_json``, ``run_json`` (duration, transient, sample rate, integrator, plus ``run``);
+        :func:`geardyn.io.measured.read_provenance` reads them back and reruns the simulation.
+        """
+        import json
+
         import xarray as xr
 
         from geardyn import __version__
+        from geardyn.io.results import json_default
 
-        mesh_names = [m.name for m in self.model.meshes]
-        ds = xr.Dataset(
+        names = self.model.dof_names
+        rot = np.array([n.rsplit(".", 1)[-1].startswith("theta") for n in names])
+        faults = faults or {}
+        described = "; ".join(f"stage {k}: {f.describe()}" for k, v in faults.items() for f in v) or "none"
+        fault_dicts = {str(k): [dataclasses.asdict(f) for f in v] for k, v in faults.items() if v}
+        options = self.model.options
+        run_info = {"duration_s": float(self.time.size / self.sample_rate), "transient_s": float(self.transient),
+                    "sample_rate_Hz": float(self.sample_rate), "method": self.method, **(run or {})}
+        return xr.Dataset(
             {
-                "displacement": (("time", "dof"), self.q, {"units": "m or rad", "long_name": "DOF displacement"}),
+                "displacement": (("time", "translation"), self.q[:, ~rot],
+                                 {"units": "m", "long_name": "DOF displacement (translations)"}),
+                "rotation": (("time", "rotation_dof"), self.q[:, rot],
+                             {"units": "rad", "long_name": "DOF displacement (rotations)"}),
                 "dte": (("time", "mesh"), self.delta, {"units": "m", "long_name": "dynamic transmission error"}),
                 "mesh_force": (("time", "mesh"), self.force, {"units": "N", "long_name": "dynamic mesh force"}),
             },
-            coords={"time": ("time", self.time, {"units": "s"}), "dof": self.model.dof_names, "mesh": mesh_names},
-            attrs={"geardyn_version": __version__, "case": self.case_title,
-                   "case_json": self.case_json,
-                   "method": self.method, "sample_rate_Hz": self.sample_rate,
-                   "transient_s": float(self.transient)},
+            coords={"time": ("time", self.time, {"units": "s", "standard_name": "time"}),
+                    "translation": [n for n, r in zip(names, rot) if not r],
+                    "rotation_dof": [n for n, r in zip(names, rot) if r],
+                    "dof": ("dof", names, {"long_name": "every DOF, model order"}),
+                    "mesh": [m.name for m in self.model.meshes]},
+            attrs={"Conventions": "CF-1.8", "source": f"geardyn {__version__}", "geardyn_version": __version__,
+                   "case": self.case_title, "case_json": self.case_json, "faults": described,
+                   "faults_json": json.dumps(fault_dicts, default=json_default),
+                   "options_json": json.dumps(dataclasses.asdict(options), default=json_default) if options else "",
+                   "model_json": json.dumps({"n_dof": self.model.n_dof, "meshes": [m.name for m in self.model.meshes]},
+                                            default=json_default),
+                   "run_json": json.dumps(run_info, default=json_default),
+                   "method": self.method, "sample_rate_Hz": self.sample_rate, "transient_s": float(self.transient)},
         )
-        return ds
 
     to_xarray = to_dataset
 
-    def to_netcdf(self, path) -> None:
-        """Write :meth:`to_dataset` to NetCDF atomically."""
+    def to_netcdf(self, path, faults: dict | None = None, run: dict | None = None) -> None:
+        """Write :meth:`to_dataset` (with its provenance: ``faults``, ``run``) to NetCDF atomically."""
         from geardyn.io.results import write_netcdf
 
-        write_netcdf(self.to_dataset(), path)
+        write_netcdf(self.to_dataset(faults, run), path)
 
     def to_dataframe(self, stage: int | None = None):
         """``pandas.DataFrame`` of the DTE and mesh force of every half mesh against ``t_s``."""

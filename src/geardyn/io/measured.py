@@ -1,34 +1,98 @@
 """Readers for measured vibration data: CSV, WAV, NumPy .npy/.npz, NetCDF and TDMS.
 
-Every reader returns a :class:`Record`: one channel's samples in SI units, its sample rate, and
-where both came from. Channel selection is by name or index. The sample rate comes from the file
-(WAV header, a time column or coordinate, TDMS ``wf_increment``, an ``fs`` array in .npz) or from
-the caller; a file with neither is refused with a clear message.
+Every reader returns a :class:`Record`: one channel's samples in SI units, its sample rate, the
+physical quantity, and where they came from. Channel selection is by name or index. The sample
+rate comes from the file (WAV header, a time column or coordinate, TDMS ``wf_increment``, an ``fs``
+array in .npz) or from the caller; a file with neither is refused with a clear message.
+
+Units are parsed and converted with pint (any unit pint knows: ``m/s^2``, ``mm/s``, ``um``,
+``mrad``, ``N``...; ``g`` alone means the standard gravity, as on accelerometer data sheets). The
+unit's dimensionality gives the quantity - acceleration, velocity, displacement, rotation, force -
+so that a displacement is never integrated as if it were an acceleration. A unit given by the
+caller overrides the file's, with a :class:`UnitWarning` when the two disagree.
+
+:func:`read_provenance` reads back what ``geardyn simulate --out`` recorded about a run (case,
+faults, options, model, version) and rebuilds it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+import warnings
+from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
-from geardyn.errors import GeardynError
+from geardyn.errors import GeardynError, GeardynWarning
 
-__all__ = ["Record", "read_signal", "UNIT_SCALE", "MeasuredDataError"]
+__all__ = ["MeasuredDataError", "Provenance", "Record", "UnitWarning", "list_channels", "read_provenance",
+           "read_signal", "unit_info"]
 
 
 class MeasuredDataError(GeardynError, ValueError):
     """A measured file cannot be read as asked (format, channel, sample rate, unit)."""
 
 
-#: Unit name -> factor to SI, and the quantity it measures.
-UNIT_SCALE: dict[str, tuple[float, str]] = {
-    "m/s^2": (1.0, "acceleration"), "m/s2": (1.0, "acceleration"), "g": (9.80665, "acceleration"),
-    "mm/s^2": (1e-3, "acceleration"),
-    "m/s": (1.0, "velocity"), "mm/s": (1e-3, "velocity"), "um/s": (1e-6, "velocity"),
-    "m": (1.0, "displacement"), "mm": (1e-3, "displacement"), "um": (1e-6, "displacement"),
-}
+class UnitWarning(GeardynWarning):
+    """The unit given by the caller disagrees with the file's; the caller's is used."""
+
+
+#: SI unit of each quantity geardyn recognises, by its pint dimensionality.
+QUANTITIES = {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m", "rotation": "rad",
+              "angular velocity": "rad/s", "force": "N", "voltage": "V"}
+_DIMENSIONS = {"[length] / [time] ** 2": "acceleration", "[length] / [time]": "velocity", "[length]": "displacement",
+               "[mass] * [length] / [time] ** 2": "force", "1 / [time]": "angular velocity",
+               "[length] ** 2 * [mass] / [current] / [time] ** 3": "voltage"}
+#: Spellings pint would misread: ``g`` is the standard gravity on vibration data, not the gram.
+_ALIASES = {"g": "standard_gravity", "gn": "standard_gravity", "g0": "standard_gravity", "m/s2": "m/s^2",
+            "mm/s2": "mm/s^2", "µm": "um", "µm/s": "um/s"}
+
+
+@lru_cache(maxsize=1)
+def _registry():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+@lru_cache(maxsize=64)
+def unit_info(unit: str) -> tuple[float, str]:
+    """Factor to SI and the quantity of a unit string, by pint.
+
+    Returns
+    -------
+    (factor [SI per unit], quantity): quantity one of :data:`QUANTITIES`' keys, or ``"other"``.
+
+    Raises
+    ------
+    MeasuredDataError
+        pint does not know the unit.
+    """
+    text = _ALIASES.get(unit.strip(), unit.strip())
+    ureg = _registry()
+    try:
+        u = ureg.Unit(text)
+    except Exception:  # noqa: BLE001 - pint raises several kinds for unparsable units
+        raise MeasuredDataError(f"unit {unit!r} is unknown (e.g. m/s^2, g, mm/s, um, rad, N)") from None
+    if u.dimensionless:
+        if any(word in str(u) for word in ("radian", "degree", "revolution", "turn", "arcminute")):
+            return float(ureg.Quantity(1.0, u).to("radian").magnitude), "rotation"
+        return float(ureg.Quantity(1.0, u).to("").magnitude), "other"
+    if "radian" in str(u):
+        return float(ureg.Quantity(1.0, u).to("radian / second").magnitude), "angular velocity"
+    quantity = _DIMENSIONS.get(str(u.dimensionality), "other")
+    if quantity == "other":
+        return float(ureg.Quantity(1.0, u).to_base_units().magnitude), "other"
+    return float(ureg.Quantity(1.0, u).to(QUANTITIES[quantity].replace("^", "**")).magnitude), quantity
+
+
+def _label_unit(unit: str, label: str) -> str:
+    """Per-label unit of geardyn's files before 0.2, whose displacement variable said "m or rad"."""
+    if unit.strip() == "m or rad":
+        return "rad" if label.rsplit(".", 1)[-1].startswith("theta") else "m"
+    return unit
 
 
 @dataclass(frozen=True)
@@ -43,6 +107,11 @@ class Record:
     unit : str
         The unit it was read in (before conversion to SI).
     source : str
+    quantity : str
+        ``acceleration``, ``velocity``, ``displacement``, ``rotation``, ``force``, ...,
+        ``"other"``, or ``""`` when no unit was known.
+    file_unit : str
+        The unit the file gave (``""`` for none).
     """
 
     samples: np.ndarray
@@ -50,6 +119,8 @@ class Record:
     channel: str
     unit: str
     source: str
+    quantity: str = ""
+    file_unit: str = ""
 
     @property
     def duration(self) -> float:
@@ -135,6 +206,26 @@ def _read_numpy(path: Path, channel, fs):
         return obj[name].astype(float).ravel(), rate, name, ""
 
 
+def _netcdf_labels(ds) -> dict[str, list[str]]:
+    """Variable -> labels of its non-time dimension (empty for a 1-D variable)."""
+    out = {}
+    for name in ds.data_vars:
+        other = [d for d in ds[name].dims if d != "time"]
+        out[str(name)] = [str(v) for v in ds[other[0]].values] if other and other[0] in ds.coords else []
+    return out
+
+
+def _channel_list(labels: dict[str, list[str]], limit: int = 12) -> str:
+    parts = []
+    for var, labs in labels.items():
+        if not labs:
+            parts.append(var)
+        else:
+            shown = ", ".join(labs[:limit]) + (f", ... ({len(labs)} in all)" if len(labs) > limit else "")
+            parts.append(f"{var}:LABEL with LABEL one of {shown}")
+    return "; ".join(parts)
+
+
 def _read_netcdf(path: Path, channel, fs):
     import xarray as xr
 
@@ -143,26 +234,34 @@ def _read_netcdf(path: Path, channel, fs):
     except Exception as err:  # noqa: BLE001
         raise MeasuredDataError(f"{path}: not a readable NetCDF file ({err})") from None
     with ds:
-        names = list(ds.data_vars)
+        labels = _netcdf_labels(ds)
+        names = list(labels)
         if channel is not None and ":" in str(channel):      # variable:coordinate label, e.g. displacement:stage1.gear.L.y
             var, label = str(channel).split(":", 1)
             if var not in names:
-                raise MeasuredDataError(f"{path}: no variable {var!r} (variables: {', '.join(names)})")
+                raise MeasuredDataError(f"{path}: no variable {var!r}; channels: {_channel_list(labels)}")
+            if label not in labels[var]:
+                holders = [v for v, labs in labels.items() if label in labs]
+                hint = f"; {label!r} is in {', '.join(holders)}" if holders else ""
+                raise MeasuredDataError(f"{path}: {var} has no entry {label!r}{hint}; channels: "
+                                        f"{_channel_list({var: labels[var]} if labels[var] else labels)}")
             da = ds[var]
             other = [d for d in da.dims if d != "time"]
-            if not other or label not in [str(v) for v in ds[other[0]].values]:
-                raise MeasuredDataError(f"{path}: {var} has no entry {label!r}")
             da = da.sel({other[0]: label})
             name = str(channel)
         else:
+            if channel is not None and not str(channel).lstrip("-").isdigit() and channel not in names:
+                raise MeasuredDataError(f"{path}: no channel named {channel!r}; channels: {_channel_list(labels)}")
             name = names[_pick(names, channel, str(path))]
             da = ds[name]
             if da.ndim != 1:
-                raise MeasuredDataError(f"{path}: {name} has dims {da.dims}; name one entry as {name}:LABEL")
+                raise MeasuredDataError(f"{path}: {name} has dims {da.dims}; name one entry: "
+                                        f"{_channel_list({name: labels[name]})}")
+            label = ""
         rate = fs
         if rate is None and "time" in da.coords:
             rate = _rate_from_time(da["time"].values, str(path))
-        return da.values.astype(float), rate, name, str(da.attrs.get("units", ""))
+        return da.values.astype(float), rate, name, _label_unit(str(da.attrs.get("units", "")), label)
 
 
 def _read_tdms(path: Path, channel, fs):
@@ -190,8 +289,27 @@ READERS = {".csv": _read_csv, ".txt": _read_csv, ".wav": _read_wav, ".npy": _rea
            ".nc": _read_netcdf, ".nc4": _read_netcdf, ".tdms": _read_tdms}
 
 
+def list_channels(path) -> list[str]:
+    """Every channel ``read_signal`` can read from ``path`` (``VARIABLE:LABEL`` for NetCDF)."""
+    path = Path(path)
+    if path.suffix.lower() in (".nc", ".nc4"):
+        import xarray as xr
+
+        with xr.open_dataset(path) as ds:
+            return [f"{v}:{lab}" if lab else v for v, labs in _netcdf_labels(ds).items() for lab in (labs or [""])]
+    if path.suffix.lower() in (".csv", ".txt"):
+        import pandas as pd
+
+        cols = [str(c) for c in pd.read_csv(path, comment="#", nrows=1).columns]
+        return [c for c in cols if c.lower() not in ("t", "t_s", "time", "time_s")]
+    if path.suffix.lower() == ".npz":
+        with np.load(path, allow_pickle=False) as obj:
+            return [k for k in obj.files if k not in ("fs", "sample_rate", "t", "time")]
+    raise MeasuredDataError(f"{path}: list the channels of a CSV, .npz or NetCDF file")
+
+
 def read_signal(path, channel=None, sample_rate: float | None = None, unit: str | None = None) -> Record:
-    """Read one channel of a measured (or simulated) file.
+    """Read one channel of a measured (or simulated) file, in SI units.
 
     Parameters
     ----------
@@ -199,11 +317,13 @@ def read_signal(path, channel=None, sample_rate: float | None = None, unit: str 
         ``.csv``/``.txt``, ``.wav``, ``.npy``/``.npz``, ``.nc``, ``.tdms``.
     channel : str or int, optional
         Column / channel / variable by name or index (default the first data channel). For NetCDF
-        a ``VARIABLE:LABEL`` picks one entry, e.g. ``displacement:stage2.gear.L.y``.
+        a ``VARIABLE:LABEL`` picks one entry, e.g. ``displacement:stage2.gear.L.y``; a missing one
+        is refused with the list of what there is.
     sample_rate : float, optional
         [Hz]; overrides the file's.
     unit : str, optional
-        Unit of the samples (keys of :data:`UNIT_SCALE`); default the file's, else SI.
+        Unit of the samples, any unit pint parses (``g`` = standard gravity); overrides the file's
+        (a :class:`UnitWarning` when they differ). Default the file's, else SI of an unknown quantity.
 
     Raises
     ------
@@ -219,12 +339,100 @@ def read_signal(path, channel=None, sample_rate: float | None = None, unit: str 
     x, rate, name, file_unit = reader(path, channel, sample_rate)
     if rate is None or not rate > 0:
         raise MeasuredDataError(f"{path}: the file gives no sample rate; pass it with --fs HZ")
-    u = unit or file_unit or ""
-    scale = 1.0
-    if u:
-        if u not in UNIT_SCALE:
-            raise MeasuredDataError(f"unit {u!r} is unknown (known: {', '.join(UNIT_SCALE)})")
-        scale = UNIT_SCALE[u][0]
+    file_unit = file_unit.strip()
+    if unit and file_unit and unit.strip() != file_unit:
+        same = unit_info(unit) == unit_info(file_unit)
+        if not same:
+            warnings.warn(f"{path}: channel {name} is in {file_unit} by the file; using the unit given, {unit}",
+                          UnitWarning, stacklevel=2)
+    u = (unit or file_unit or "").strip()
+    scale, quantity = unit_info(u) if u else (1.0, "")
     if x.size < 16 or not np.all(np.isfinite(x)):
         raise MeasuredDataError(f"{path}: channel {name} has fewer than 16 samples or non-finite values")
-    return Record(x * scale, float(rate), name, u, str(path))
+    return Record(x * scale, float(rate), name, u, str(path), quantity, file_unit)
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """What a ``geardyn simulate --out`` file records about its run.
+
+    Attributes
+    ----------
+    version : str
+        geardyn version that wrote it.
+    case_json : str
+        The case, as pydantic JSON.
+    faults : dict
+        ``{stage number: [ToothFault, ...]}``.
+    options : DynamicsOptions or None
+    run : dict
+        ``duration_s, transient_s, sample_rate_Hz, method`` and whatever else was recorded.
+    model : dict
+        ``n_dof``, ``stages``.
+    """
+
+    version: str
+    case_json: str
+    faults: dict = field(default_factory=dict)
+    options: object = None
+    run: dict = field(default_factory=dict)
+    model: dict = field(default_factory=dict)
+
+    def case(self):
+        """The :class:`~geardyn.io.case.Case`."""
+        from geardyn.io.case import Case
+
+        return Case.model_validate_json(self.case_json)
+
+    def simulate(self, **overrides):
+        """Run the recorded simulation again (``overrides`` replace :attr:`run` entries)."""
+        from geardyn.train import Train
+
+        run = {**self.run, **overrides}
+        train = Train.from_case(self.case())
+        kwargs = {k: run[k] for k in ("rtol", "modes_below") if run.get(k) is not None}
+        method = run.get("method") or "rk4"
+        if run.get("modes_below") is not None:
+            method = "rk4"
+        return train.simulate(run["duration_s"], run["transient_s"], run["sample_rate_Hz"], faults=self.faults,
+                              options=self.options, method=method, **kwargs)
+
+
+def _fault_from_dict(d: dict):
+    from geardyn.faults import RootCrack, ToothFault
+    from geardyn.faults.pitting import Pit
+
+    crack = RootCrack(**d["crack"]) if d.get("crack") else None
+    pitting = d.get("pitting", ())
+    pitting = pitting if isinstance(pitting, str) else tuple(Pit(**p) for p in pitting)
+    return ToothFault(d["member"], int(d["tooth"]), tuple(d["halves"]), crack, pitting)
+
+
+def read_provenance(path) -> Provenance:
+    """Read the provenance attributes of a ``geardyn simulate --out`` NetCDF file.
+
+    Raises
+    ------
+    MeasuredDataError
+        Not a NetCDF file written by geardyn with provenance (``case_json``).
+    """
+    import xarray as xr
+
+    path = Path(path)
+    try:
+        ds = xr.open_dataset(path)
+    except Exception as err:  # noqa: BLE001
+        raise MeasuredDataError(f"{path}: not a readable NetCDF file ({err})") from None
+    with ds:
+        attrs = dict(ds.attrs)
+    if not attrs.get("case_json"):
+        raise MeasuredDataError(f"{path}: no provenance (case_json); not written by geardyn simulate --out")
+    faults = {int(k): [_fault_from_dict(f) for f in v] for k, v in json.loads(attrs.get("faults_json", "{}")).items()}
+    options = None
+    if attrs.get("options_json"):
+        from geardyn.dynamics.build import DynamicsOptions
+
+        raw = json.loads(attrs["options_json"])
+        options = DynamicsOptions(**{k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()})
+    return Provenance(str(attrs.get("geardyn_version", "")), attrs["case_json"], faults, options,
+                      json.loads(attrs.get("run_json", "{}")), json.loads(attrs.get("model_json", "{}")))
