@@ -5,8 +5,13 @@ import pytest
 
 from geardyn.analysis import rig_signal
 from geardyn.analysis.errors import AnalysisError
-from geardyn.analysis.speed import estimate_speed, interpolated_lines, interpolated_peak, speed_from_tacho
 from geardyn.analysis.spectra import amplitude_spectrum
+from geardyn.analysis.speed import (
+    estimate_speed,
+    interpolated_lines,
+    interpolated_peak,
+    speed_from_tacho,
+)
 
 FS = 20000.0
 

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from scipy.signal import hilbert
 
-from geardyn.analysis import indicators as ind
 from geardyn.analysis import rig_signal
 from geardyn.analysis.diagnose import diagnose, strongest_channel
 from geardyn.analysis.order_tracking import angle_domain, bandlimited_interpolate
@@ -111,7 +110,7 @@ def test_mesh_line_and_sideband_family_at_the_measured_speed():
     assert fam["count"] >= 3
     for lo, up in fam["frequencies_Hz"][:3]:
         assert lo < f_m < up
-    assert [s["count"] for s in out["sidebands"] if s["spacing_name"] == "gear shaft"][0] == 0
+    assert next(s["count"] for s in out["sidebands"] if s["spacing_name"] == "gear shaft") == 0
     assert out["speed_source"] == "signal"
     assert out["speed_uncertainty_rpm"] < 5e-4 * out["speed_rpm"]
 

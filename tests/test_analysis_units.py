@@ -8,7 +8,13 @@ import pytest
 import xarray as xr
 
 from geardyn.analysis.diagnose import diagnose, to_displacement
-from geardyn.io.measured import MeasuredDataError, UnitWarning, read_provenance, read_signal, unit_info
+from geardyn.io.measured import (
+    MeasuredDataError,
+    UnitWarning,
+    read_provenance,
+    read_signal,
+    unit_info,
+)
 
 FS = 5000.0
 
