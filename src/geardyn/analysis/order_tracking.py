@@ -25,6 +25,7 @@ References
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import i0
 
 from geardyn.analysis.errors import AnalysisError
 
@@ -71,7 +72,7 @@ def bandlimited_interpolate(signal, sample_rate: float, times, half_width: int =
     # weights are normalised to sum 1 (exact on sample instants, about linear at the very end)
     reach = np.clip(np.minimum(base + 1, x.size - 1 - base), 1, half_width)
     taps = np.arange(-half_width + 1, half_width + 1)
-    norm = np.i0(beta)
+    norm = i0(beta)
     padded = np.concatenate([np.zeros(half_width), x, np.zeros(half_width + 1)])
     out = np.empty(u.size)
     for start in range(0, u.size, chunk):                       # blocks of outputs, each fully vectorised
@@ -79,7 +80,7 @@ def bandlimited_interpolate(signal, sample_rate: float, times, half_width: int =
         idx = base[sl, None] + taps[None, :]
         d = u[sl, None] - idx
         hw = reach[sl, None].astype(float)
-        window = np.where(np.abs(d) < hw, np.i0(beta * np.sqrt(np.clip(1 - (d / hw) ** 2, 0, None))) / norm, 0.0)
+        window = np.where(np.abs(d) < hw, i0(beta * np.sqrt(np.clip(1 - (d / hw) ** 2, 0, None))) / norm, 0.0)
         kernel = np.sinc(d) * window
         short = reach[sl] < half_width
         if short.any():
