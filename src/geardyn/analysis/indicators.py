@@ -25,6 +25,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import hilbert
 
+from geardyn.analysis.errors import AnalysisError
+
 __all__ = [
     "crest_factor",
     "energy_ratio",
@@ -46,7 +48,7 @@ __all__ = [
 def _centred(x):
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 2:
-        raise ValueError("an indicator needs a one-dimensional signal of at least 2 samples")
+        raise AnalysisError("an indicator needs a one-dimensional signal of at least 2 samples")
     return x - x.mean()
 
 
@@ -55,7 +57,7 @@ def _normalised_moment(x, order: int) -> float:
     d = _centred(x)
     s2 = np.sum(d**2)
     if s2 == 0:
-        raise ValueError("the signal is constant: its normalised moments are undefined")
+        raise AnalysisError("the signal is constant: its normalised moments are undefined")
     n = d.size
     return float(n ** (order / 2 - 1) * np.sum(d**order) / s2 ** (order / 2))
 
@@ -95,7 +97,7 @@ def fm0(tsa, mesh_harmonic_amplitudes) -> float:
     """
     total = float(np.sum(mesh_harmonic_amplitudes))
     if total <= 0:
-        raise ValueError("FM0 needs mesh harmonics of positive amplitude")
+        raise AnalysisError("FM0 needs mesh harmonics of positive amplitude")
     return peak_to_peak(tsa) / total
 
 
@@ -158,5 +160,5 @@ def energy_ratio(difference, regular) -> float:
 def sideband_energy_ratio(carrier_amplitude: float, sideband_amplitudes) -> float:
     """SER: sum of the sideband amplitudes (typically 6, three per side) over the carrier's [-]."""
     if carrier_amplitude <= 0:
-        raise ValueError("SER needs a mesh harmonic of positive amplitude")
+        raise AnalysisError("SER needs a mesh harmonic of positive amplitude")
     return float(np.sum(sideband_amplitudes) / carrier_amplitude)
