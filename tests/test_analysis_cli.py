@@ -110,7 +110,7 @@ def test_round_trip_simulate_analyze_compare(sim_file, capsys):
     # a DOF displacement and a rotation read with their own units
     assert main(["analyze", str(sim_file), "--channel", "displacement:stage2.gear.L.y", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["kind"] == "displacement"
-    assert main(["analyze", str(sim_file), "--channel", "rotation:stage1.pinion.L.theta_x", "--json"]) == 0
+    assert main(["analyze", str(sim_file), "--channel", "rotation:stage2.gear.L.theta_z", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["kind"] == "rotation"
     # compare reads simulate's file on both sides: the same signal gives 0 % error, in um
     for signal in ("dte:stage1.L", "displacement:stage2.gear.L.y"):

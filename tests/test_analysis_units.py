@@ -111,7 +111,7 @@ def test_simulation_netcdf_units_and_provenance(tmp_path, paper_train):
         assert "70 % root crack + severe pitting on pinion tooth 0" in ds.attrs["faults"]
         assert ds.attrs["geardyn_version"] and json.loads(ds.attrs["model_json"])["n_dof"] == 48
     prov = read_provenance(path)
-    assert prov.faults == faults and prov.options == run.model.info["options"]
+    assert prov.faults == faults and prov.options == run.model.options
     again = prov.simulate()
     np.testing.assert_array_equal(again.delta, run.delta)
     np.testing.assert_array_equal(again.q, run.q)

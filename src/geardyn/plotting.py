@@ -210,40 +210,60 @@ def plot_fe_check(out, stage_name: str = ""):
     return fig
 
 
-def plot_analysis(rec, out, f_shaft, teeth):
-    """``geardyn analyze --plot``: the signal, its spectrum with harmonics and sidebands, and the TSA."""
+def plot_analysis(rec, out: dict, teeth: int | None = None, speed=None):
+    """Figure of ``geardyn analyze``: the signal, its spectrum with the mesh harmonics and sideband
+    families marked (order-tracked when the speed is known, in Hz at the mean speed), and the TSA
+    with its difference signal over shaft angle [deg]. ``out`` is :func:`geardyn.analysis.diagnose.diagnose`'s
+    result; ``speed`` the :class:`~geardyn.analysis.speed.SpeedEstimate` it used (re-estimated from
+    the record when omitted). Returns the matplotlib figure.
+    """
     from pathlib import Path
 
     from geardyn.analysis.spectra import amplitude_spectrum
-    from geardyn.analysis.tsa import time_synchronous_average
+    from geardyn.analysis.tsa import TSA, resampled_revolutions
 
     x = rec.samples
-    panels = 3 if f_shaft else 2
+    sp = out.get("speed")
+    if sp and speed is None and teeth:
+        from geardyn.analysis.diagnose import resolve_speed
+
+        track = sp["speed_source"] != "nominal"
+        speed, _ = resolve_speed(x, rec.sample_rate, sp.get("nominal_rpm", sp["speed_rpm"]) / 60.0, teeth,
+                                 track=track)
+    panels = 3 if speed is not None else 2
     fig, axes = new_figure(panels, 1, figsize=(8, 2.8 * panels))
     axes = axes[:, 0]
     t = np.arange(x.size) / rec.sample_rate
     axes[0].plot(t, x, lw=0.5)
     axes[0].set_xlabel("time [s]")
     axes[0].set_title(f"{Path(rec.source).name} [{rec.channel}]")
-    f, a = amplitude_spectrum(x, rec.sample_rate)
-    axes[1].plot(f, a, lw=0.6)
+    if speed is not None and out.get("tsa"):
+        revs, points = resampled_revolutions(x, rec.sample_rate, speed=speed, points=out["tsa"]["points"],
+                                             interpolation=out["tsa"]["interpolation"])
+        f, a = amplitude_spectrum(revs.ravel(), points)
+        f = f * speed.frequency
+        label = f"order-tracked spectrum, {speed.rpm:.1f} rpm"
+    else:
+        f, a = amplitude_spectrum(x, rec.sample_rate)
+        revs, label = None, "amplitude spectrum"
+    axes[1].semilogy(f, np.maximum(a, a.max() * 1e-6), lw=0.6)
     for h in out["mesh_harmonics"]:
         axes[1].axvline(h["frequency_Hz"], color="C3", lw=0.6, ls=":")
     for fam in out["sidebands"]:
-        for k in range(1, fam["count"] + 1):
-            for sgn in (-1, 1):
-                axes[1].axvline(fam["harmonic_Hz"] + sgn * k * fam["spacing_Hz"], color="C2", lw=0.4, ls="--")
+        for lo, up in fam["frequencies_Hz"][:fam["count"]]:
+            for fr in (lo, up):
+                axes[1].axvline(fr, color="C2", lw=0.4, ls="--")
     if out["mesh_harmonics"]:
         axes[1].set_xlim(0, 1.3 * out["mesh_harmonics"][-1]["frequency_Hz"])
     axes[1].set_xlabel("frequency [Hz]")
-    axes[1].set_title("amplitude spectrum (dotted: mesh harmonics, dashed: sidebands)")
-    if f_shaft:
-        tsa = time_synchronous_average(x, rec.sample_rate, shaft_frequency=f_shaft, teeth=teeth)
+    axes[1].set_title(f"{label} (dotted: mesh harmonics, dashed: sidebands)", fontsize="medium")
+    if revs is not None:
+        tsa = TSA(revs.mean(axis=0), revs.shape[0], teeth)
         angle = np.arange(tsa.signal.size) / tsa.signal.size * 360
         axes[2].plot(angle, tsa.signal, lw=0.7, label="TSA")
         axes[2].plot(angle, tsa.difference, lw=0.7, label="difference")
         axes[2].set_xlabel("shaft angle [deg]")
-        axes[2].set_title(f"time-synchronous average over {tsa.revolutions} revolutions")
+        axes[2].set_title(f"time-synchronous average over {tsa.revolutions} revolutions ({speed.source} speed)")
         axes[2].legend(fontsize="small")
     return fig
 

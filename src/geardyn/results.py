@@ -381,8 +381,6 @@ class SimulationResult(Result):
         ``model_json``, ``run_json`` (duration, transient, sample rate, integrator, plus ``run``);
         :func:`geardyn.io.measured.read_provenance` reads them back and reruns the simulation.
         """
-        import json
-
         import xarray as xr
 
         from geardyn import __version__

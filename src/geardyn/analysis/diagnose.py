@@ -214,6 +214,8 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 16 or not np.all(np.isfinite(x)):
         raise AnalysisError("the signal must be one-dimensional, of at least 16 finite samples")
+    if np.ptp(x) == 0:
+        raise AnalysisError("the signal is constant: there is nothing to diagnose")
     values, reasons = {}, {}
     for name, func in (("rms", ind.rms), ("peak_to_peak", ind.peak_to_peak), ("crest_factor", ind.crest_factor),
                        ("kurtosis", ind.kurtosis)):

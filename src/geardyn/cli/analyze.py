@@ -1,32 +1,51 @@
-"""``geardyn analyze`` and ``geardyn compare``: diagnosis of a signal, and model against measurement."""
+"""``geardyn analyze`` and ``geardyn compare``: diagnosis of a record, and model against measurement."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from geardyn.cli._common import print_json, write_figure
-from geardyn.errors import GeardynError
+from geardyn.errors import GeardynError, GeardynWarning
+
+INPUTS = ("acceleration", "velocity", "displacement", "rotation", "other")
 
 
-def _measured_options(q) -> None:
-    q.add_argument("--channel", help="channel / column / variable (name or index); NetCDF: VARIABLE:LABEL")
+def _measured_options(q):
+    q.add_argument("--channel", help="channel / column / variable (name or index); NetCDF: VARIABLE:LABEL; "
+                   "analyze also takes a comma-separated list or 'all'")
     q.add_argument("--fs", type=float, help="sample rate [Hz] when the file has none (or to override it)")
-    q.add_argument("--input", choices=["acceleration", "velocity", "displacement"], default="acceleration",
-                   help="what the measured signal is (acceleration)")
-    q.add_argument("--unit", help="unit of the samples: m/s^2, g, mm/s^2, m/s, mm/s, um/s, m, mm, um")
-    q.add_argument("--rpm", type=float, help="speed of the shaft of the gear of interest [rpm]")
+    q.add_argument("--input", choices=INPUTS,
+                   help="what the signal is (default: from its unit; acceleration when the file has none)")
+    q.add_argument("--unit", help="unit of the samples, any unit pint knows (m/s^2, g, mm/s, um, rad, N, ...); "
+                   "overrides the file's")
+    q.add_argument("--rpm", type=float, help="nominal speed of the shaft of the gear of interest [rpm]")
     q.add_argument("--teeth", type=int, help="teeth of that gear (mesh frequency = teeth x rpm / 60)")
 
 
 def add_parser(sub) -> None:
-    pa = sub.add_parser("analyze", help="condition indicators, mesh harmonics and sidebands of a signal")
+    pa = sub.add_parser("analyze", help="speed, condition indicators, mesh harmonics and sidebands of a signal")
     pa.add_argument("file", help="CSV, WAV, .npy/.npz, NetCDF or TDMS file")
     _measured_options(pa)
-    pa.add_argument("--baseline", metavar="FILE", help="a healthy record, for NA4*")
+    pa.add_argument("--speed-window", type=float, default=3.0, metavar="PCT",
+                    help="search the actual speed within +-PCT %% of --rpm (3)")
+    pa.add_argument("--no-tracking", action="store_true",
+                    help="take --rpm as exact: no speed estimate, no order tracking")
+    pa.add_argument("--tacho", metavar="CHANNEL", help="tachometer / encoder channel of the same file")
+    pa.add_argument("--ppr", type=int, default=1, metavar="N", help="tachometer pulses per revolution (1)")
+    pa.add_argument("--case", help="case file or built-in name: teeth and shaft speeds of the train")
+    pa.add_argument("--stage", type=int, help="with --case: the stage of the gear of interest (1)")
+    pa.add_argument("--gear", choices=["pinion", "gear"], default="pinion",
+                    help="with --case: which gear of the stage is of interest (pinion)")
+    pa.add_argument("--mate-teeth", type=int, metavar="Z",
+                    help="teeth of the mating gear, for sidebands at its shaft's spacing")
+    pa.add_argument("--interpolation", choices=["sinc", "linear"], default="sinc",
+                    help="angle-domain resampling (sinc: band-limited)")
+    pa.add_argument("--baseline", nargs="+", metavar="FILE", help="healthy records: NA4* and the NA4 run ensemble")
     pa.add_argument("--json", action="store_true", help="print JSON")
-    pa.add_argument("--plot", metavar="FILE.png", help="signal, spectrum with harmonics and sidebands, TSA")
+    pa.add_argument("--plot", metavar="FILE.png", help="signal, order spectrum with harmonics and sidebands, TSA")
     pa.set_defaults(func=run_analyze)
 
     pc = sub.add_parser("compare", help="model against measurement (the reference study's Table 9 analog)")
@@ -34,7 +53,8 @@ def add_parser(sub) -> None:
                     "measured file)")
     pc.add_argument("measured", nargs="+", help="measured files, one per case")
     pc.add_argument("--signal", default="displacement:stage2.gear.L.y",
-                    help="simulated signal as VARIABLE:LABEL (displacement:stage2.gear.L.y)")
+                    help="simulated signal as VARIABLE:LABEL (displacement:stage2.gear.L.y; dte:stage1.L, "
+                    "rotation:...)")
     _measured_options(pc)
     pc.add_argument("--quantity", choices=["max_displacement", "peak_to_peak", "rms", "sideband"],
                     default="max_displacement", help="compared quantity (max_displacement)")
@@ -54,65 +74,215 @@ def _speeds(args):
     return args.rpm / 60.0, args.teeth
 
 
-def run_analyze(args) -> int:
+def _kind(rec, given: str | None) -> str:
+    """What the record is: ``--input`` if given and consistent with the unit, else the unit's quantity."""
+    quantity = rec.quantity if rec.quantity in INPUTS else ("other" if rec.quantity else "")
+    if given and quantity and given != quantity:
+        raise GeardynError(f"--input {given} contradicts the unit {rec.unit} of {rec.source} [{rec.channel}], "
+                           f"a {quantity}; drop --input, or give the right --unit")
+    return given or quantity or "acceleration"
+
+
+def _train_speeds(args):
+    """(nominal shaft speed [Hz], teeth, {spacing name: Hz}) from --case/--stage/--gear (and --rpm)."""
+    from geardyn.train import Train
+
+    train = Train.from_case(args.case)
+    number = args.stage or 1
+    try:
+        stage = train.stage(number)
+    except IndexError as err:
+        raise GeardynError(str(err)) from None
+    case_speed = (stage.pinion_speed if args.gear == "pinion" else stage.gear_speed) / (2 * np.pi)
+    teeth = getattr(stage.geometry, args.gear).teeth
+    if args.teeth is not None and args.teeth != teeth:
+        raise GeardynError(f"--teeth {args.teeth}: the case's stage {number} {args.gear} has {teeth} teeth")
+    f0 = args.rpm / 60.0 if args.rpm is not None else case_speed
+    if not f0 > 0:
+        raise GeardynError("--rpm must be > 0")
+    scale = f0 / case_speed
+    shafts = {f"{train.stages[0].name} pinion shaft": train.stages[0].pinion_speed}
+    for k, st in enumerate(train.stages):
+        nxt = train.stages[k + 1].name + " pinion" if k + 1 < len(train.stages) else "output"
+        shafts[f"{st.name} gear / {nxt} shaft"] = st.gear_speed
+    own = stage.pinion_speed if args.gear == "pinion" else stage.gear_speed
+    spacings = {name: w / (2 * np.pi) * scale for name, w in shafts.items() if abs(w - own) < 1e-9 * own}
+    spacings.update({name: w / (2 * np.pi) * scale for name, w in shafts.items() if abs(w - own) >= 1e-9 * own})
+    return f0, teeth, spacings
+
+
+def _channels(args) -> list:
+    from geardyn.io.measured import list_channels
+
+    if args.channel is None:
+        return [None]
+    if args.channel == "all":       # every channel but the tachometer and those whose unit is not a motion
+        from geardyn.io.measured import read_signal
+
+        names = [c for c in list_channels(args.file) if c != args.tacho]
+        names = [c for c in names if read_signal(args.file, c, args.fs).quantity in ("", *INPUTS[:4])]
+        if not names:
+            raise GeardynError(f"{args.file}: no channel of acceleration, velocity, displacement or rotation")
+        return names
+    return [c.strip() for c in args.channel.split(",") if c.strip()]
+
+
+def _diagnose_file(path, channel, args, f_shaft, teeth, spacings, baselines, points):
     from geardyn.analysis.diagnose import diagnose
-    from geardyn.analysis.tsa import time_synchronous_average
     from geardyn.io.measured import read_signal
 
-    rec = read_signal(args.file, args.channel, args.fs, args.unit)
-    f_shaft, teeth = _speeds(args)
+    rec = read_signal(path, channel, args.fs, args.unit)
+    kind = _kind(rec, args.input)
     if f_shaft is not None and rec.sample_rate < 2.5 * teeth * f_shaft:
         raise GeardynError(f"{rec.source}: sample rate {rec.sample_rate:g} Hz is too low for the mesh frequency "
                            f"{teeth * f_shaft:g} Hz (at least {2.5 * teeth * f_shaft:g} Hz)")
-    baseline = None
-    if args.baseline:
-        if f_shaft is None:
-            raise GeardynError("--baseline needs --rpm and --teeth")
-        base = read_signal(args.baseline, args.channel, args.fs, args.unit)
-        baseline = float(np.var(time_synchronous_average(base.samples, base.sample_rate, shaft_frequency=f_shaft,
-                                                           teeth=teeth).residual))
-    out = diagnose(rec.samples, rec.sample_rate, args.input, f_shaft, teeth, baseline_residual_variance=baseline)
-    out["file"], out["channel"] = rec.source, rec.channel
+    tach = None
+    if args.tacho:
+        tach_rec = read_signal(path, args.tacho, args.fs, None)
+        if tach_rec.samples.size != rec.samples.size:
+            raise GeardynError(f"--tacho {args.tacho}: {tach_rec.samples.size} samples, the signal {rec.samples.size}")
+        tach = tach_rec.samples
+    out = diagnose(rec.samples, rec.sample_rate, kind, f_shaft, teeth, baseline_residuals=baselines, tach=tach,
+                   pulses_per_revolution=args.ppr, speed_window=args.speed_window / 100, track=not args.no_tracking,
+                   spacings=spacings, points=points, interpolation=args.interpolation)
+    out["file"], out["channel"], out["unit"] = rec.source, rec.channel, rec.unit
+    return rec, out
+
+
+def _baseline_residuals(args, f_shaft, teeth, points):
+    """Residual signals of the healthy records, order-tracked like the record under test."""
+    from geardyn.analysis.diagnose import resolve_speed
+    from geardyn.analysis.tsa import time_synchronous_average
+    from geardyn.io.measured import read_signal
+
+    out = []
+    for path in args.baseline or ():
+        base = read_signal(path, None if args.channel in (None, "all") or "," in str(args.channel) else args.channel,
+                           args.fs, args.unit)
+        tach = read_signal(path, args.tacho, args.fs, None).samples if args.tacho else None
+        speed, _ = resolve_speed(base.samples, base.sample_rate, f_shaft, teeth, tach=tach,
+                                 pulses_per_revolution=args.ppr, speed_window=args.speed_window / 100,
+                                 track=not args.no_tracking)
+        out.append(time_synchronous_average(base.samples, base.sample_rate, speed=speed, teeth=teeth, points=points,
+                                            interpolation=args.interpolation).residual)
+    return out
+
+
+def run_analyze(args) -> int:
+    from geardyn.analysis.diagnose import strongest_channel
+
+    if args.case or args.stage is not None:
+        if not args.case:
+            raise GeardynError("--stage needs --case")
+        f_shaft, teeth, spacings = _train_speeds(args)
+    else:
+        f_shaft, teeth = _speeds(args)
+        spacings = None
+        if args.mate_teeth is not None:
+            if f_shaft is None or args.mate_teeth < 1:
+                raise GeardynError("--mate-teeth needs --rpm and --teeth, and must be >= 1")
+            spacings = {"shaft": f_shaft, "mate shaft": f_shaft * teeth / args.mate_teeth}
+    if not 0 < args.speed_window < 50:
+        raise GeardynError(f"--speed-window {args.speed_window:g}: a percentage between 0 and 50")
+    if args.ppr < 1:
+        raise GeardynError(f"--ppr {args.ppr}: at least 1 pulse per revolution")
+    if args.baseline and f_shaft is None:
+        raise GeardynError("--baseline needs --rpm and --teeth (or --case)")
+    if args.tacho and f_shaft is None:
+        raise GeardynError("--tacho needs --rpm and --teeth (or --case)")
+    points = None
+    baselines = []
+    channels = _channels(args)
+    if f_shaft is not None:
+        from geardyn.io.measured import read_signal
+
+        fs = read_signal(args.file, channels[0], args.fs, args.unit).sample_rate
+        points = int(2 ** np.ceil(np.log2(fs / f_shaft)))
+        baselines = _baseline_residuals(args, f_shaft, teeth, points)
+    results, records = {}, {}
+    for ch in channels:
+        rec, out = _diagnose_file(args.file, ch, args, f_shaft, teeth, spacings, baselines, points)
+        results[rec.channel], records[rec.channel] = out, rec
+    if len(results) == 1:
+        (name, out), = results.items()
+        payload = out
+    else:
+        best, by = strongest_channel(results)
+        payload = {"file": str(args.file), "channels": results, "strongest_channel": best, "strongest_by": by}
     if args.plot:
         from geardyn.plotting import plot_analysis
 
-        write_figure(plot_analysis(rec, out, f_shaft, teeth), args.plot)
+        name = payload.get("strongest_channel") or next(iter(results))
+        write_figure(plot_analysis(records[name], results[name], teeth), args.plot)
     if args.json:
-        print_json(out)
+        print_json(payload)
         return 0
-    print(f"{rec.source} [{rec.channel}]: {out['duration_s']:.3f} s at {rec.sample_rate:g} Hz ({args.input})")
+    for name, out in results.items():
+        _print_analysis(records[name], out)
+    if len(results) > 1:
+        print(f"strongest fault signature: {payload['strongest_channel']} (largest {payload['strongest_by'].upper()})")
+    return 0
+
+
+def _fmt(value) -> str:
+    return "-" if value is None else f"{value:.4g}"
+
+
+def _print_analysis(rec, out) -> None:
+    print(f"{rec.source} [{rec.channel}]: {out['duration_s']:.3f} s at {rec.sample_rate:g} Hz ({out['kind']}"
+          + (f", {rec.unit}" if rec.unit else "") + ")")
+    sp = out.get("speed")
+    if sp:
+        line = f"  speed {sp['speed_rpm']:.2f} rpm +- {sp['speed_uncertainty_rpm']:.2g} ({sp['speed_source']}"
+        if sp.get("nominal_rpm"):
+            line += f"; nominal {sp['nominal_rpm']:g} rpm, slip {sp['slip_percent']:.3f} %"
+        print(line + f"; varies {sp['speed_variation_percent']:.2f} % peak to peak)")
+        print(f"    {sp['speed_method']}")
+        if sp.get("speed_note"):
+            print(f"    {sp['speed_note']}")
+        print(f"    lines read in the {sp['lines_domain']} record")
     for name, value in out["indicators"].items():
         text = f"{value:.4g}" if value is not None else f"- ({out['reasons'].get(name, '')})"
         print(f"  {name:13s} {text}")
     for h in out["mesh_harmonics"]:
-        print(f"  mesh harmonic {h['harmonic']}: {h['frequency_Hz']:.2f} Hz, amplitude {h['amplitude']:.4g}")
+        print(f"  mesh harmonic {h['harmonic']}: {h['frequency_Hz']:.2f} Hz (peak {h['peak_Hz']:.2f} Hz), "
+              f"amplitude {h['amplitude']:.4g}, {_fmt(h['snr'])} x the floor")
     for fam in out["sidebands"]:
-        ser = "-" if fam["ser"] is None else f"{fam['ser']:.4g}"
-        print(f"  sidebands around {fam['harmonic_Hz']:.2f} Hz: spacing {fam['spacing_Hz']:.3f} Hz, "
-              f"{fam['count']} orders above the floor, SER {ser}")
-    if out["integration"]:
+        ratios = ", ".join(f"{max(r):.1f}" for r in fam["floor_ratio"][:max(fam["count"], 3)] if None not in r)
+        print(f"  sidebands around {fam['harmonic_Hz']:.2f} Hz at the {fam['spacing_name']} spacing "
+              f"{fam['spacing_Hz']:.3f} Hz: {fam['count']} orders above the floor, SER {_fmt(fam['ser'])} "
+              f"(orders 1-{max(fam['count'], 3)}: {ratios} x the floor)")
+    if out.get("integration"):
         rep = out["integration"]
         print(f"  displacement: max {out['displacement']['max_um']:.4g} µm, peak-to-peak "
               f"{out['displacement']['peak_to_peak_um']:.4g} µm (cut-off {rep['cutoff_Hz']:g} Hz removed "
               f"{rep['removed_energy_fraction']:.2%} of the energy; valid {rep['valid_interval_s'][0]:.3g}-"
               f"{rep['valid_interval_s'][1]:.3g} s)")
         if rep["warning"]:
-            import warnings
-
-            from geardyn.errors import GeardynWarning
-
             warnings.warn(rep["warning"], GeardynWarning, stacklevel=1)
-    return 0
+    elif "displacement" in out:
+        print(f"  displacement (not integrated): max {out['displacement']['max_um']:.4g} µm, peak-to-peak "
+              f"{out['displacement']['peak_to_peak_um']:.4g} µm")
+    elif "rotation" in out:
+        print(f"  rotation (not integrated): max {out['rotation']['max_urad']:.4g} µrad, peak-to-peak "
+              f"{out['rotation']['peak_to_peak_urad']:.4g} µrad")
+
+
+#: Compared quantity -> (JSON unit, scale from SI, printed unit).
+_COMPARABLE = {"displacement": ("um", 1e6, "µm"), "rotation": ("urad", 1e6, "µrad")}
 
 
 def run_compare(args) -> int:
-    from geardyn.analysis.diagnose import comparison_table, response_quantity, to_displacement
+    from geardyn.analysis.diagnose import (
+        comparison_table,
+        response_quantity,
+        to_displacement,
+    )
     from geardyn.io.measured import read_signal
 
     sims = args.sim.split(",")
     if len(sims) not in (1, len(args.measured)):
-        raise GeardynError(f"{len(sims)} simulated files for {len(args.measured)} measured ones: give one, or "
-                           "one each")
+        raise GeardynError(f"{len(sims)} simulated files for {len(args.measured)} measured ones: give one, or one each")
     f_shaft, teeth = _speeds(args)
     fm = None if f_shaft is None else f_shaft * teeth
     if args.quantity == "sideband" and fm is None:
@@ -120,18 +290,31 @@ def run_compare(args) -> int:
     labels = args.labels.split(",") if args.labels else [Path(m).stem for m in args.measured]
     if len(labels) != len(args.measured):
         raise GeardynError("--labels needs one label per measured file")
-    model, measured = [], []
+    model, measured, unit = [], [], None
     for i, path in enumerate(args.measured):
         sim = read_signal(sims[i if len(sims) > 1 else 0], args.signal)
-        model.append(response_quantity(sim.samples, sim.sample_rate, args.quantity, f_shaft, fm))
+        sim_kind = sim.quantity or "displacement"
+        if sim_kind not in _COMPARABLE:
+            raise GeardynError(f"--signal {args.signal}: a {sim_kind} ({sim.unit}); compare takes a displacement "
+                               "(displacement:..., dte:...) or a rotation (rotation:...)")
         rec = read_signal(path, args.channel, args.fs, args.unit)
-        disp, _ = to_displacement(rec.samples, rec.sample_rate, args.input, args.cutoff, f_shaft)
+        kind = _kind(rec, args.input)
+        target = "rotation" if kind == "rotation" else "displacement"
+        if target != sim_kind:
+            raise GeardynError(f"{rec.source} [{rec.channel}] is a {kind} ({rec.unit or 'no unit'}); the simulated "
+                               f"{args.signal} is a {sim_kind} ({sim.unit}): they cannot be compared")
+        if kind not in ("acceleration", "velocity", "displacement", "rotation"):
+            raise GeardynError(f"{rec.source} [{rec.channel}] is a {kind}: compare needs a motion")
+        unit = _COMPARABLE[sim_kind]
+        model.append(response_quantity(sim.samples, sim.sample_rate, args.quantity, f_shaft, fm))
+        disp, _ = to_displacement(rec.samples, rec.sample_rate, kind, args.cutoff, f_shaft)
         measured.append(response_quantity(disp, rec.sample_rate, args.quantity, f_shaft, fm))
-    rows = comparison_table(labels, np.array(model) * 1e6, np.array(measured) * 1e6)
+    rows = comparison_table(labels, np.array(model) * unit[1], np.array(measured) * unit[1])
     if args.json:
-        print_json({"quantity": args.quantity, "unit": "um", "rows": rows})
+        print_json({"quantity": args.quantity, "unit": unit[0], "signal": args.signal, "rows": rows})
         return 0
-    print(f"Model against measurement ({args.quantity}, µm; the reference study's Table 9 analog)")
+    print(f"Model against measurement ({args.quantity} of {args.signal}, {unit[2]}; the reference study's "
+          "Table 9 analog)")
     print(f"{'case':>16} {'model':>10} {'measured':>10} {'error %':>9}")
     for r in rows:
         err = "-" if r["error_percent"] is None else f"{r['error_percent']:.1f}"

@@ -54,7 +54,7 @@ def run(args) -> int:
     summary["faults"] = {f"stage{k}": [f.describe(train.stage(k).geometry.kind) for f in v]
                          for k, v in faults.items() if v}
     if args.out:
-        result.to_netcdf(Path(args.out))
+        result.to_netcdf(Path(args.out), faults=faults, run={"rtol": args.rtol, "modes_below": args.modes_below})
         wrote(args.out)
     if args.plot:
         write_figure(result.plot(), args.plot)
