@@ -25,6 +25,8 @@ import numpy as np
 from scipy.signal import detrend as _detrend
 from scipy.signal.windows import tukey
 
+from geardyn.analysis.errors import AnalysisError
+
 __all__ = ["integrate_spectral", "minimum_cutoff"]
 
 
@@ -61,11 +63,11 @@ def integrate_spectral(signal, sample_rate: float, order: int = 2, cutoff: float
         cut-off), ``valid_interval_s`` and ``warning`` (or ``None``).
     """
     if order not in (1, 2):
-        raise ValueError("order must be 1 or 2")
+        raise AnalysisError("order must be 1 or 2")
     if cutoff <= 0:
-        raise ValueError("the cut-off must be > 0 Hz")
+        raise AnalysisError("the cut-off must be > 0 Hz")
     if not 0 < taper < 1:
-        raise ValueError("taper must be between 0 and 1")
+        raise AnalysisError("taper must be between 0 and 1")
     x = np.asarray(signal, dtype=float)
     n = x.size
     duration = n / sample_rate
