@@ -100,7 +100,11 @@ def test_round_trip_simulate_analyze_compare(sim_file, capsys):
     capsys.readouterr()
     with xr.open_dataset(sim_file) as ds:
         assert "70 % root crack + severe pitting" in ds.attrs["faults"]
-    assert read_provenance(sim_file).faults[1][0].crack.level == pytest.approx(0.7)
+    prov = read_provenance(sim_file)
+    assert prov.faults[1][0].crack.level == pytest.approx(0.7) and prov.faults[1][0].pitting == "severe"
+    # the provenance rebuilds the same run: the rerun's DTE is the file's, sample for sample
+    with xr.open_dataset(sim_file) as ds:
+        np.testing.assert_array_equal(prov.simulate().delta, ds["dte"].values)
     # the DTE is a displacement in metres: never integrated
     assert main(["analyze", str(sim_file), "--channel", "dte:stage1.L", "--rpm", "1800", "--teeth", "25",
                  "--json"]) == 0
@@ -125,6 +129,7 @@ def test_round_trip_simulate_analyze_compare(sim_file, capsys):
     (["--channel", "dte:stage9.L"], "dte has no entry 'stage9.L'; channels: dte:LABEL with LABEL one of stage1.L"),
     (["--channel", "displacement:stage1.pinion.L.theta_x"], "'stage1.pinion.L.theta_x' is in rotation"),
     (["--channel", "dte"], "name one entry"),
+    (["--channel", "rotation:stage1.pinion.L.theta_x"], "the signal is constant"),    # a held DOF
 ])
 def test_round_trip_errors(sim_file, capsys, args, message):
     assert main(["analyze", str(sim_file), *args]) == 2

@@ -97,3 +97,13 @@ def test_bad_input_names_the_parameter(call, message):
     x = rig_signal(duration=1.0, snr_db=None).signal
     with pytest.raises(AnalysisError, match=message):
         call(x)
+
+
+def test_a_short_record_falls_back_to_the_interpolated_peak():
+    # 0.25 s holds too few revolutions for the demodulation band's edges (2 / 13.4 Hz each): the
+    # strongest line's interpolated peak gives the speed instead, here within a tenth of a bin
+    # (4 Hz) over the mesh order 32 of the constant-speed truth.
+    rig = rig_signal(duration=0.25, wander=0.0, snr_db=30.0)
+    est = estimate_speed(rig.signal, FS, 30.0, 32)
+    assert "interpolated peak of mesh harmonic" in est.method and est.angle is None
+    assert abs(est.frequency - rig.mean_shaft_frequency) < 0.1 * 4.0 / 32

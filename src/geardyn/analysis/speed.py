@@ -405,8 +405,11 @@ def estimate_speed(signal, sample_rate: float, nominal: float, teeth: int | None
     per_rev = round(fs / first)
     mesh = sorted((ln for ln in usable if ln["label"].startswith("mesh")), key=lambda ln: ln["order"])
     if mesh:   # the lowest usable harmonic spreads least under speed wander: it fixes the centre of the others
-        theta, valid = demodulated_angle(x, fs, mesh[0]["frequency_Hz"], mesh[0]["order"], half)
-        first = _end_mean_speed(theta, fs, valid, per_rev)
+        try:
+            theta, valid = demodulated_angle(x, fs, mesh[0]["frequency_Hz"], mesh[0]["order"], half)
+            first = _end_mean_speed(theta, fs, valid, per_rev)
+        except AnalysisError:      # too short a record for the band: the interpolated peak below
+            mesh = []
     estimates, variances, angles = [], [], []
     for ln in mesh:
         centre = ln["order"] * first
