@@ -8,9 +8,10 @@ instants at which the shaft passes equal angle steps, and evaluates the signal t
 The evaluation between samples is band-limited: a Kaiser-windowed sinc (Smith & Gossett 1984),
 ``x(t) = sum_n x[n] sinc(fs t - n) w(fs t - n)`` over ``+- half_width`` samples. For content
 below 0.4 ``fs`` its error is below 1e-5 of the amplitude with the defaults (checked in the
-tests); linear interpolation, kept for comparison, attenuates a line at ``f`` by about
-``1 - (pi f / fs)^2 / 6`` on average and scatters the rest into spurious orders, which is what
-made a clean mesh tone look faulty (FM4 = 34 instead of undefined).
+tests). Linear interpolation, kept for comparison, attenuates a line at ``f`` by about
+``1 - (pi f / fs)^2 / 3`` on average (at worst ``1 - (pi f / fs)^2 / 2``, half-way between
+samples) and scatters the rest into spurious orders; that is what made a clean mesh tone look
+faulty (FM4 = 34 instead of undefined).
 
 References
 ----------
