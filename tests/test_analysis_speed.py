@@ -107,3 +107,18 @@ def test_a_short_record_falls_back_to_the_interpolated_peak():
     est = estimate_speed(rig.signal, FS, 30.0, 32)
     assert "interpolated peak of mesh harmonic" in est.method and est.angle is None
     assert abs(est.frequency - rig.mean_shaft_frequency) < 0.1 * 4.0 / 32
+
+
+@pytest.mark.parametrize("duration", [1.0, 0.3, 0.75, 0.8137])
+def test_largest_peaks_interpolated_on_hann_bins(duration):
+    # Grandke's Hann ratio is exact for an isolated tone: 312.5 Hz reads 312.5 Hz within 0.05 Hz
+    # (issue) and its amplitude within 1 % at every record length (bins of 1, 3.3, 1.3 and 1.2 Hz;
+    # the 1000 Hz line's leakage is what is left). Plain bins are off by up to half a bin.
+    from geardyn.analysis.spectra import largest_peaks
+
+    t = np.arange(int(duration * FS)) / FS
+    x = 0.7 * np.sin(2 * np.pi * 312.5 * t) + 0.2 * np.sin(2 * np.pi * 1000.0 * t)
+    f, a = amplitude_spectrum(x, FS)
+    (fp, ap), (f2, a2) = largest_peaks(f, a, 2, f_min=1.0)
+    assert abs(fp - 312.5) < 0.05 and ap == pytest.approx(0.7, rel=0.01)
+    assert abs(f2 - 1000.0) < 0.05 and a2 == pytest.approx(0.2, rel=0.01)

@@ -48,13 +48,34 @@ def amplitude_spectrum(signal, sample_rate: float, window: str = "hann", detrend
     return np.fft.rfftfreq(n, 1.0 / sample_rate), spec
 
 
-def largest_peaks(frequency, amplitude, count: int = 3, f_min: float = 0.0):
-    """The ``count`` largest local maxima above ``f_min`` [Hz], largest first: list of (f, A)."""
+def largest_peaks(frequency, amplitude, count: int = 3, f_min: float = 0.0, interpolate: bool = True):
+    """The ``count`` largest local maxima above ``f_min`` [Hz], largest first: list of (f [Hz], A).
+
+    With ``interpolate`` (default) each peak of a Hann-windowed :func:`amplitude_spectrum` is
+    placed between its bins by Grandke's ratio for the Hann window (Grandke 1983): with ``alpha``
+    the larger neighbour over the peak bin, the offset is ``delta = (2 alpha - 1) / (alpha + 1)``
+    bins (toward that neighbour) and the amplitude ``A_k pi delta (1 - delta^2) / sin(pi delta)``,
+    both exact for an isolated tone. A 312.5 Hz line then reads 312.5 Hz in any record length,
+    not 312, 313 or 313.3 Hz.
+
+    References
+    ----------
+    .. [1] T. Grandke, "Interpolation algorithms for discrete Fourier transforms of weighted
+       signals", IEEE Trans. Instrum. Meas. 32(2), 350-355, 1983.
+    """
     f, a = np.asarray(frequency), np.asarray(amplitude)
     idx, _ = find_peaks(a)
     idx = idx[f[idx] > f_min]
     idx = idx[np.argsort(a[idx])[::-1][:count]]
-    return [(float(f[i]), float(a[i])) for i in idx]
+    if not interpolate or idx.size == 0:
+        return [(float(f[i]), float(a[i])) for i in idx]
+    lo, hi = a[idx - 1], a[np.minimum(idx + 1, a.size - 1)]
+    side = np.where(hi >= lo, 1.0, -1.0)
+    alpha = np.maximum(hi, lo) / a[idx]
+    delta = (2 * alpha - 1) / (alpha + 1)
+    gain = np.where(delta > 1e-12, np.pi * delta * (1 - delta**2) / np.sin(np.pi * np.maximum(delta, 1e-12)), 1.0)
+    df = f[1] - f[0]
+    return [(float(f[i] + s_ * d * df), float(a[i] * g)) for i, s_, d, g in zip(idx, side, delta, gain)]
 
 
 def line_amplitude(frequency, amplitude, f0: float, tolerance_bins: int = 1) -> float:
