@@ -7,7 +7,6 @@ import pytest
 from scipy.special import jv
 
 from geardyn.analysis import indicators as ind
-from geardyn.analysis.spectral_integration import integrate_spectral
 from geardyn.analysis.spectra import (
     amplitude_spectrum,
     find_sideband_spacing,
@@ -15,6 +14,7 @@ from geardyn.analysis.spectra import (
     sideband_family,
     welch_psd,
 )
+from geardyn.analysis.spectral_integration import integrate_spectral
 from geardyn.analysis.tsa import order_spectrum, time_synchronous_average
 from geardyn.cli import main
 from geardyn.io.measured import MeasuredDataError, read_signal
@@ -147,7 +147,7 @@ def test_tsa_converges_as_one_over_sqrt_n(use_tach):
     points, f_shaft, sigma = 1024, 10.0, 0.5
     fs = points * f_shaft
     rng = np.random.default_rng(4)
-    sync = lambda th_: np.sin(25 * th_) + 0.3 * np.sin(50 * th_ + 1)   # noqa: E731
+    sync = lambda th_: np.sin(25 * th_) + 0.3 * np.sin(50 * th_ + 1)
     errors = {}
     for n in (16, 64, 256):
         t = np.arange(n * points) / fs
@@ -247,7 +247,7 @@ def test_readers_round_trip(tmp_path):
 def synthetic_faulty(tmp_path, impulse=2.0):
     import pandas as pd
 
-    t = np.arange(int(2 * 20000)) / 20000
+    t = np.arange(2 * 20000) / 20000
     x = np.sin(2 * np.pi * 750 * t) * (1 + 0.2 * np.cos(2 * np.pi * 30 * t)) + 0.3 * np.sin(2 * np.pi * 1500 * t)
     x += impulse * np.exp(-(((t * 30) % 1) - 0.3) ** 2 / (2 * 0.004**2)) * np.sin(2 * np.pi * 3000 * t)
     x += 0.05 * np.random.default_rng(6).standard_normal(t.size)
