@@ -149,16 +149,15 @@ def _diagnose_file(path, channel, args, f_shaft, teeth, spacings, baselines, poi
     return rec, out
 
 
-def _baseline_residuals(args, f_shaft, teeth, points):
-    """Residual signals of the healthy records, order-tracked like the record under test."""
+def _baseline_residuals(args, channel, f_shaft, teeth, points):
+    """Residual signals of the healthy records' ``channel``, order-tracked like the record under test."""
     from geardyn.analysis.diagnose import resolve_speed
     from geardyn.analysis.tsa import time_synchronous_average
     from geardyn.io.measured import read_signal
 
     out = []
     for path in args.baseline or ():
-        base = read_signal(path, None if args.channel in (None, "all") or "," in str(args.channel) else args.channel,
-                           args.fs, args.unit)
+        base = read_signal(path, channel, args.fs, args.unit)
         tach = read_signal(path, args.tacho, args.fs, None).samples if args.tacho else None
         speed, _ = resolve_speed(base.samples, base.sample_rate, f_shaft, teeth, tach=tach,
                                  pulses_per_revolution=args.ppr, speed_window=args.speed_window / 100,
@@ -191,16 +190,15 @@ def run_analyze(args) -> int:
     if args.tacho and f_shaft is None:
         raise GeardynError("--tacho needs --rpm and --teeth (or --case)")
     points = None
-    baselines = []
     channels = _channels(args)
     if f_shaft is not None:
         from geardyn.io.measured import read_signal
 
         fs = read_signal(args.file, channels[0], args.fs, args.unit).sample_rate
         points = int(2 ** np.ceil(np.log2(fs / f_shaft)))
-        baselines = _baseline_residuals(args, f_shaft, teeth, points)
     results, records = {}, {}
-    for ch in channels:
+    for ch in channels:       # each channel against the same channel of the healthy records
+        baselines = _baseline_residuals(args, ch, f_shaft, teeth, points) if args.baseline else []
         rec, out = _diagnose_file(args.file, ch, args, f_shaft, teeth, spacings, baselines, points)
         results[rec.channel], records[rec.channel] = out, rec
     if len(results) == 1:
