@@ -102,17 +102,27 @@ def fm0(tsa, mesh_harmonic_amplitudes) -> float:
 
 
 def fm4(difference) -> float:
-    """FM4 (Stewart 1977): kurtosis of the difference signal [-] (3 for a healthy, Gaussian one)."""
+    """FM4 (Stewart 1977): kurtosis of the difference signal [-].
+
+    3 for a healthy, Gaussian difference signal; 3/2 for one pure sinusoid (over whole periods the
+    means of sin^2 and sin^4 are 1/2 and 3/8, and (3/8) / (1/2)^2 = 3/2).
+    """
     return kurtosis(difference)
 
 
 def m6a(difference) -> float:
-    """M6A (Martin 1989): ``N^2 sum d^6 / (sum d^2)^3`` of the centred difference signal [-] (15 for Gaussian)."""
+    """M6A (Martin 1989): ``N^2 sum d^6 / (sum d^2)^3`` of the centred difference signal [-].
+
+    15 for Gaussian noise; 5/2 for a pure sinusoid (mean sin^6 = 5/16, over (1/2)^3).
+    """
     return _normalised_moment(difference, 6)
 
 
 def m8a(difference) -> float:
-    """M8A (Martin 1989): ``N^3 sum d^8 / (sum d^2)^4`` of the centred difference signal [-] (105 for Gaussian)."""
+    """M8A (Martin 1989): ``N^3 sum d^8 / (sum d^2)^4`` of the centred difference signal [-].
+
+    105 for Gaussian noise; 35/8 for a pure sinusoid (mean sin^8 = 35/128, over (1/2)^4).
+    """
     return _normalised_moment(difference, 8)
 
 
@@ -120,8 +130,9 @@ def na4(residual, ensemble=()) -> float:
     """NA4 (Zakrajsek 1993): fourth moment of the residual over the squared run-ensemble variance [-].
 
     ``NA4 = N sum (r - mean r)^4 / [ (1/M) sum_j sum_i (r_ij - mean r_j)^2 ]^2`` where the ``M``
-    runs are the earlier residual signals of the same trend (``ensemble``) plus the current one;
-    with no ensemble it equals the kurtosis of ``residual``.
+    runs are the earlier residual signals of the same trend (``ensemble``, each with as many
+    points as ``residual``) plus the current one; with no ensemble it equals the kurtosis of
+    ``residual`` (3 for Gaussian noise, 3/2 for a pure sinusoid).
     """
     r = _centred(residual)
     runs = [_centred(e) for e in ensemble] + [r]
