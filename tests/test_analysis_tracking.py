@@ -156,3 +156,17 @@ def test_angle_domain_rejects_a_stalled_shaft():
         angle_domain(x, FS, np.zeros(1000), 64)
     with pytest.raises(AnalysisError, match="interpolation"):
         angle_domain(x, FS, np.linspace(0, 20, 1000), 64, method="cubic")
+
+
+def test_diagnose_falls_back_to_the_nominal_speed_only_when_no_line_is_found():
+    # White noise holds no mesh line: the nominal speed is used, and the output says so; a bad
+    # search window is an error, not a fallback; a constant signal is refused.
+    from geardyn.analysis.errors import AnalysisError
+
+    x = np.random.default_rng(8).standard_normal(int(2 * FS))
+    out = diagnose(x, FS, "acceleration", 30.0, 32)
+    assert out["speed_source"] == "nominal" and "nominal speed is used" in out["speed"]["speed_note"]
+    with pytest.raises(AnalysisError, match="speed window"):
+        diagnose(x, FS, "acceleration", 30.0, 32, speed_window=0.9)
+    with pytest.raises(AnalysisError, match="constant"):
+        diagnose(np.ones(1000), FS, "acceleration", 30.0, 32)

@@ -13,6 +13,7 @@ from geardyn.analysis.errors import AnalysisError
 from geardyn.analysis.spectra import amplitude_spectrum, sideband_family
 from geardyn.analysis.spectral_integration import integrate_spectral, minimum_cutoff
 from geardyn.analysis.speed import (
+    NoLineError,
     SpeedEstimate,
     estimate_speed,
     interpolated_lines,
@@ -137,7 +138,8 @@ def resolve_speed(x, sample_rate: float, shaft_frequency: float, teeth: int | No
 
     In order of precedence: ``speed`` as given; the tachometer ``tach``; the record's own mesh
     harmonics (:func:`~geardyn.analysis.speed.estimate_speed`, within ``+- speed_window``); the
-    nominal ``shaft_frequency`` when ``track`` is off or no line stands above the floor.
+    nominal ``shaft_frequency`` when ``track`` is off or no line stands above the floor (then with
+    a note saying so). Bad parameters raise :class:`~geardyn.analysis.errors.AnalysisError`.
     """
     if speed is not None:
         return speed, None
@@ -149,7 +151,7 @@ def resolve_speed(x, sample_rate: float, shaft_frequency: float, teeth: int | No
         return nominal, None
     try:
         return estimate_speed(x, sample_rate, shaft_frequency, teeth, window=speed_window), None
-    except AnalysisError as err:
+    except NoLineError as err:          # bad parameters still raise
         return nominal, f"speed not estimated ({err}); the nominal speed is used"
 
 

@@ -42,6 +42,7 @@ import numpy as np
 from geardyn.analysis.errors import AnalysisError
 
 __all__ = [
+    "NoLineError",
     "SpeedEstimate",
     "demodulated_angle",
     "estimate_speed",
@@ -50,6 +51,10 @@ __all__ = [
     "speed_from_tacho",
     "zoom_spectrum",
 ]
+
+
+class NoLineError(AnalysisError):
+    """No mesh harmonic or shaft line stands above the floor where the speed was searched."""
 
 
 def _signal(x, name: str = "signal", minimum: int = 16) -> np.ndarray:
@@ -339,6 +344,10 @@ def estimate_speed(signal, sample_rate: float, nominal: float, teeth: int | None
        lines). Their inverse-variance mean is the estimate; the tracked angle is that of the most
        precise line.
 
+    The band must hold the harmonic's frequency swing, ``h z Delta f < half_band``: with the default
+    band the speed may wander by about ``0.45 / (h z)`` (1.4 % peak for ``z = 32``; "limited speed
+    fluctuation", in Bonnardot et al.'s words); beyond that use a tachometer.
+
     The uncertainty of one harmonic's mean is ``sqrt(2 sigma_theta^2 + e^2) / (2 pi T)``, with
     ``sigma_theta`` the RMS of the demodulated angle about its one-revolution moving average (noise,
     and whatever modulation leaks into the band), ``e`` the error of the straight extensions over
@@ -370,7 +379,8 @@ def estimate_speed(signal, sample_rate: float, nominal: float, teeth: int | None
     Raises
     ------
     AnalysisError
-        Bad parameters, or no line above the floor in any search band.
+        Bad parameters; :class:`NoLineError` (a subclass) when no line stands above the floor in
+        any search band.
     """
     x = _signal(signal)
     fs = _check_rate(sample_rate)
@@ -396,7 +406,7 @@ def estimate_speed(signal, sample_rate: float, nominal: float, teeth: int | None
                       "snr": float(snr), "used": False})
     usable = [ln for ln in lines if ln["snr"] >= min_snr]
     if not usable:
-        raise AnalysisError(f"no mesh harmonic or shaft line stands {min_snr:g} x above the floor within "
+        raise NoLineError(f"no mesh harmonic or shaft line stands {min_snr:g} x above the floor within "
                             f"+-{window:.1%} of the nominal speed {nominal * 60:g} rpm; check --rpm and --teeth "
                             "or widen --speed-window")
     best = max(usable, key=lambda ln: ln["order"] * ln["snr"])
