@@ -51,6 +51,7 @@ def test_speed_from_the_mesh_harmonics_with_slip_and_wander(wander_phase, seed):
     assert est.source == "signal" and "phase demodulation" in est.method
     s = est.summary()
     assert s["slip_percent"] == pytest.approx(0.8, abs=0.05)
+    assert len(s["speed_profile"]["rpm"]) == 50
     # the tracked angle follows the wander: within 1 deg of the truth over the valid samples
     # (the origin is extrapolated over the filter's edge; 2 deg is what a TSA needs)
     assert np.degrees(np.max(np.abs(est.angle - rig.angle)[est.valid])) < 1.0
