@@ -242,11 +242,14 @@ class SpeedEstimate:
         return tc[idx], f[idx]
 
     def summary(self) -> dict:
-        """JSON-ready: ``speed_rpm``, ``speed_source``, ``speed_uncertainty_rpm``, the method and the lines."""
-        _t, f = self.profile(50)
+        """JSON-ready: ``speed_rpm``, ``speed_source``, ``speed_uncertainty_rpm``, the method, the
+        short-time ``speed_profile`` (50 points, when the angle is tracked) and the lines examined."""
+        t, f = self.profile(50)
         out = {"speed_rpm": self.rpm, "speed_source": self.source, "speed_uncertainty_rpm": self.uncertainty_rpm,
                "speed_method": self.method,
                "speed_variation_percent": float((f.max() - f.min()) / self.frequency * 100)}
+        if self.angle is not None:
+            out["speed_profile"] = {"time_s": t.tolist(), "rpm": (60.0 * f).tolist()}
         if self.nominal:
             out["nominal_rpm"] = 60.0 * self.nominal
             out["slip_percent"] = float((1 - self.frequency / self.nominal) * 100)
