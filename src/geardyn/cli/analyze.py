@@ -32,7 +32,7 @@ def add_parser(sub) -> None:
     pa.add_argument("--speed-window", type=float, default=3.0, metavar="PCT",
                     help="search the actual speed within +-PCT %% of --rpm (3)")
     pa.add_argument("--no-tracking", action="store_true",
-                    help="take --rpm as exact: no speed estimate, no order tracking")
+                    help="take --rpm as exact: no speed estimate (the record is resampled at that constant speed)")
     pa.add_argument("--tacho", metavar="CHANNEL", help="tachometer / encoder channel of the same file")
     pa.add_argument("--ppr", type=int, default=1, metavar="N", help="tachometer pulses per revolution (1)")
     pa.add_argument("--case", help="case file or built-in name: teeth and shaft speeds of the train")
