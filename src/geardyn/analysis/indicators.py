@@ -25,28 +25,30 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import hilbert
 
+from geardyn.analysis.errors import AnalysisError
+
 __all__ = [
-    "rms",
-    "peak_to_peak",
     "crest_factor",
-    "kurtosis",
+    "energy_ratio",
+    "envelope",
     "fm0",
     "fm4",
+    "kurtosis",
     "m6a",
     "m8a",
     "na4",
     "na4_star",
     "nb4",
-    "energy_ratio",
+    "peak_to_peak",
+    "rms",
     "sideband_energy_ratio",
-    "envelope",
 ]
 
 
 def _centred(x):
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 2:
-        raise ValueError("an indicator needs a one-dimensional signal of at least 2 samples")
+        raise AnalysisError("an indicator needs a one-dimensional signal of at least 2 samples")
     return x - x.mean()
 
 
@@ -55,7 +57,7 @@ def _normalised_moment(x, order: int) -> float:
     d = _centred(x)
     s2 = np.sum(d**2)
     if s2 == 0:
-        raise ValueError("the signal is constant: its normalised moments are undefined")
+        raise AnalysisError("the signal is constant: its normalised moments are undefined")
     n = d.size
     return float(n ** (order / 2 - 1) * np.sum(d**order) / s2 ** (order / 2))
 
@@ -95,22 +97,32 @@ def fm0(tsa, mesh_harmonic_amplitudes) -> float:
     """
     total = float(np.sum(mesh_harmonic_amplitudes))
     if total <= 0:
-        raise ValueError("FM0 needs mesh harmonics of positive amplitude")
+        raise AnalysisError("FM0 needs mesh harmonics of positive amplitude")
     return peak_to_peak(tsa) / total
 
 
 def fm4(difference) -> float:
-    """FM4 (Stewart 1977): kurtosis of the difference signal [-] (3 for a healthy, Gaussian one)."""
+    """FM4 (Stewart 1977): kurtosis of the difference signal [-].
+
+    3 for a healthy, Gaussian difference signal; 3/2 for one pure sinusoid (over whole periods the
+    means of sin^2 and sin^4 are 1/2 and 3/8, and (3/8) / (1/2)^2 = 3/2).
+    """
     return kurtosis(difference)
 
 
 def m6a(difference) -> float:
-    """M6A (Martin 1989): ``N^2 sum d^6 / (sum d^2)^3`` of the centred difference signal [-] (15 for Gaussian)."""
+    """M6A (Martin 1989): ``N^2 sum d^6 / (sum d^2)^3`` of the centred difference signal [-].
+
+    15 for Gaussian noise; 5/2 for a pure sinusoid (mean sin^6 = 5/16, over (1/2)^3).
+    """
     return _normalised_moment(difference, 6)
 
 
 def m8a(difference) -> float:
-    """M8A (Martin 1989): ``N^3 sum d^8 / (sum d^2)^4`` of the centred difference signal [-] (105 for Gaussian)."""
+    """M8A (Martin 1989): ``N^3 sum d^8 / (sum d^2)^4`` of the centred difference signal [-].
+
+    105 for Gaussian noise; 35/8 for a pure sinusoid (mean sin^8 = 35/128, over (1/2)^4).
+    """
     return _normalised_moment(difference, 8)
 
 
@@ -118,8 +130,9 @@ def na4(residual, ensemble=()) -> float:
     """NA4 (Zakrajsek 1993): fourth moment of the residual over the squared run-ensemble variance [-].
 
     ``NA4 = N sum (r - mean r)^4 / [ (1/M) sum_j sum_i (r_ij - mean r_j)^2 ]^2`` where the ``M``
-    runs are the earlier residual signals of the same trend (``ensemble``) plus the current one;
-    with no ensemble it equals the kurtosis of ``residual``.
+    runs are the earlier residual signals of the same trend (``ensemble``, each with as many
+    points as ``residual``) plus the current one; with no ensemble it equals the kurtosis of
+    ``residual`` (3 for Gaussian noise, 3/2 for a pure sinusoid).
     """
     r = _centred(residual)
     runs = [_centred(e) for e in ensemble] + [r]
@@ -158,5 +171,5 @@ def energy_ratio(difference, regular) -> float:
 def sideband_energy_ratio(carrier_amplitude: float, sideband_amplitudes) -> float:
     """SER: sum of the sideband amplitudes (typically 6, three per side) over the carrier's [-]."""
     if carrier_amplitude <= 0:
-        raise ValueError("SER needs a mesh harmonic of positive amplitude")
+        raise AnalysisError("SER needs a mesh harmonic of positive amplitude")
     return float(np.sum(sideband_amplitudes) / carrier_amplitude)
