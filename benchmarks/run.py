@@ -18,16 +18,16 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # "one core", as the targets are stated
 
-import argparse  # noqa: E402
-import datetime  # noqa: E402
-import platform  # noqa: E402
-import re  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-import warnings  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import datetime
+import platform
+import re
+import sys
+import time
+import warnings
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "BENCHMARKS.md"
@@ -57,8 +57,8 @@ def _paper_stage(number: int):
 def bench_tvms() -> dict:
     """Healthy TVMS of the paper's stage 1 herringbone pair (64 slices/half, 256 positions)."""
     from geardyn.stiffness.components import hertz_stiffness_linear
-    from geardyn.stiffness.tvms import mesh_angles
     from geardyn.stiffness.quadrature import tooth_compliances_quad
+    from geardyn.stiffness.tvms import mesh_angles
 
     stage = _paper_stage(1)
     slices, positions = 64, 256
@@ -115,7 +115,7 @@ def bench_faulty_tvms() -> dict:
     from geardyn.faults import RootCrack, ToothFault
 
     stage = _paper_stage(1)
-    kw = dict(slices=64, positions=256, periods=25)
+    kw = {"slices": 64, "positions": 256, "periods": 25}
     fault = [ToothFault("pinion", 0, (0,), RootCrack(0.7), "severe")]
     stage.mesh_stiffness(faults=fault, **kw)
     healthy = best_of(lambda: stage.mesh_stiffness(faults=(), **kw), repeats=5)
@@ -193,8 +193,8 @@ def bench_dynamics() -> dict:
             ("floor: steps x 4 x cheapest right-hand side", f"{floor:.2f} s",
              f"four RHS calls per step {t_step * 1e9:.0f} ns; RK4 / floor = {t_rk4 / floor:.2f} (target within 1.2x)"),
             ("reduced model (modes below 20 kHz, static correction)", f"{t_red:.2f} s",
-             f"{red.modes_kept} of {model.n_dof} modes, step {red.dt * 1e6:.1f} us, four RHS calls "
-             f"{t_step_red * 1e9:.0f} ns; reduced / full RK4 = {t_red / t_rk4:.2f} (target <= 0.5)"),
+             (f"{red.modes_kept} of {model.n_dof} modes, step {red.dt * 1e6:.1f} us, four RHS calls "
+              f"{t_step_red * 1e9:.0f} ns; reduced / full RK4 = {t_red / t_rk4:.2f} (target <= 0.5)")),
             ("adaptive Dormand-Prince 5(4), rtol 1e-6", f"{t_dop:.2f} s", f"{dop.steps} steps; target <= 3 s"),
             ("baseline: solve_ivp RK45, NumPy RHS, rtol 1e-6", f"{t_ivp:.1f} s",
              f"measured over {span} s, scaled to 1 s"),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from geardyn.errors import GeardynWarning
-from geardyn.geometry import GearGeometry, PairGeometry, StageGeometry
+from geardyn.geometry import GearGeometry, StageGeometry
 from geardyn.materials import Material
 from geardyn.train import Train
 

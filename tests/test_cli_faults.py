@@ -3,12 +3,11 @@
 import json
 
 import numpy as np
-
 import pytest
+from test_cli_stiffness import VALID
 
 from geardyn.cli import main
 from geardyn.io.case import load_case, stage_faults
-from test_cli_stiffness import VALID
 
 CRACK = '\n[[stage.fault]]\nkind = "crack"\ngear = "pinion"\nhalf = "left"\ntooth = 0\nlevel_percent = 50\n'
 PITS = '\n[[stage.fault]]\nkind = "pitting"\ngear = "pinion"\nhalf = "left"\ntooth = 0\nlevel = "moderate"\n'

@@ -84,7 +84,7 @@ def test_console_script_exit_code_without_traceback(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text(VALID.replace("teeth = 25", "teeth = 3"))
     proc = subprocess.run([sys.executable, "-m", "geardyn.cli", "stiffness", str(path)], capture_output=True,
-                          text=True)
+                          text=True, check=False)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and "teeth = 3" in proc.stderr
 
 

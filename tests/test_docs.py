@@ -18,7 +18,7 @@ DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 def console_examples():
     for path in DOCS:
-        for block in re.findall(r"```console\n(.*?)```", path.read_text(), flags=re.S):
+        for block in re.findall(r"```console\n(.*?)```", path.read_text(), flags=re.DOTALL):
             lines = block.rstrip("\n").split("\n")
             assert lines[0].startswith("$ geardyn "), f"{path.name}: console block must start with '$ geardyn'"
             yield pytest.param(lines[0][2:], "\n".join(lines[1:]), id=f"{path.name}:{lines[0][10:50]}")
@@ -43,7 +43,7 @@ def test_readme_numbers_against_independent_references():
     from geardyn.train import Train
 
     block = re.search(r"```console\n\$ geardyn stiffness paper.*?\n(.*?)```", (ROOT / "README.md").read_text(),
-                      flags=re.S).group(1)
+                      flags=re.DOTALL).group(1)
     number = {key: float(re.search(rf"{key} ([0-9.]+)", block).group(1))
               for key in ("mean", "eps_alpha", "eps_beta", "mesh frequency")}
     assert number["mesh frequency"] == pytest.approx(25 * 1800 / 60, abs=0.005)
@@ -64,9 +64,9 @@ def test_python_example_in_readme():
     import matplotlib
 
     matplotlib.use("Agg")
-    block = re.search(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S).group(1)
+    block = re.search(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.DOTALL).group(1)
     namespace = {}
-    exec(compile(block, "README.md", "exec"), namespace)
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README is ours
     assert 0.7e9 < namespace["k"].mean < 0.9e9
 
 
@@ -89,7 +89,7 @@ def _update_examples():
                 main(shlex.split(command)[1:])
             return f"```console\n$ {command}\n{out.getvalue()}```"
 
-        new = re.sub(r"```console\n(.*?)```", rerun, text, flags=re.S)
+        new = re.sub(r"```console\n(.*?)```", rerun, text, flags=re.DOTALL)
         if new != text:
             path.write_text(new)
             print(f"updated {path.relative_to(ROOT)}")

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import STEEL, spur_stage
+
 from geardyn.errors import FaultError
 from geardyn.faults import (
     CRACK_LEVELS,
@@ -17,9 +17,9 @@ from geardyn.faults import (
     engagement_window,
     pitting_layout,
 )
-from geardyn.geometry import pitch_point_height, tooth_profile
-from geardyn.stiffness.tvms import PairModel, StiffnessOptions, ToothModel, half_mesh_stiffness, mesh_angles
+from geardyn.geometry import pitch_point_height
 from geardyn.reproduction.tables import fault_reductions, fault_table
+from geardyn.stiffness.tvms import PairModel, StiffnessOptions, ToothModel, half_mesh_stiffness, mesh_angles
 
 
 @pytest.fixture(scope="module")

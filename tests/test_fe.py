@@ -8,10 +8,9 @@ finding, not something to tune away.
 import numpy as np
 import pytest
 
-
-from geardyn.fe.solve import build_tooth_fe, cantilever_fe  # noqa: E402
-from geardyn.geometry import GearGeometry, PairGeometry  # noqa: E402
-from geardyn.materials import Material  # noqa: E402
+from geardyn.fe.solve import build_tooth_fe, cantilever_fe
+from geardyn.geometry import GearGeometry, PairGeometry
+from geardyn.materials import Material
 
 STEEL = Material(206e9, 0.3)
 

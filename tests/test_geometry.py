@@ -27,7 +27,7 @@ def seed_pair(z2):
 def test_seed_geometry_table(z2, r2, rb2, ra2, rf2, a, g_alpha, eps_a, eps_g):
     pair = seed_pair(z2)
     p, g = pair.pinion, pair.gear
-    tol = dict(rel=7e-6)
+    tol = {"rel": 7e-6}
     assert p.transverse_module * 1e3 == pytest.approx(2.07055, **tol)
     assert np.rad2deg(p.transverse_pressure_angle) == pytest.approx(20.6469, **tol)
     assert np.rad2deg(pair.base_helix_angle) == pytest.approx(14.0761, **tol)
@@ -79,14 +79,14 @@ def test_contact_point_identity():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(teeth=10), "undercut"),
-    (dict(teeth=25, profile_shift=1.5), "pointed"),
-    (dict(teeth=25, bore_radius=30e-3), "bore radius"),
-    (dict(teeth=3), "GearGeometry.teeth = 3: must be >= 5"),
+    ({"teeth": 10}, "undercut"),
+    ({"teeth": 25, "profile_shift": 1.5}, "pointed"),
+    ({"teeth": 25, "bore_radius": 30e-3}, "bore radius"),
+    ({"teeth": 3}, "GearGeometry.teeth = 3: must be >= 5"),
 ])
 def test_impossible_gears_are_refused(kwargs, message):
-    base = dict(teeth=25, normal_module=2e-3, normal_pressure_angle=deg(20), helix_angle=0.0,
-                face_width=10e-3, bore_radius=5e-3)
+    base = {"teeth": 25, "normal_module": 2e-3, "normal_pressure_angle": deg(20), "helix_angle": 0.0,
+                "face_width": 10e-3, "bore_radius": 5e-3}
     with pytest.raises(GeometryError, match=message):
         GearGeometry(**{**base, **kwargs})
 

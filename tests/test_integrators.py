@@ -96,12 +96,12 @@ def test_divergence_is_reported(healthy_model):
 
 
 @pytest.mark.parametrize("kwargs, parameter", [
-    (dict(duration=float("inf")), "duration"), (dict(duration=1e-5), "duration"),
-    (dict(transient=float("nan")), "transient"), (dict(sample_rate=float("inf")), "sample_rate"),
-    (dict(rtol=0.0), "rtol"), (dict(method="euler"), "method")])
+    ({"duration": float("inf")}, "duration"), ({"duration": 1e-5}, "duration"),
+    ({"transient": float("nan")}, "transient"), ({"sample_rate": float("inf")}, "sample_rate"),
+    ({"rtol": 0.0}, "rtol"), ({"method": "euler"}, "method")])
 def test_bad_settings_name_the_parameter(healthy_model, kwargs, parameter):
     # Each setting out of range is refused before any work, with the parameter named for the CLI.
-    args = dict(duration=0.01, sample_rate=20000.0, transient=0.0, rtol=1e-6, method="rk4") | kwargs
+    args = {"duration": 0.01, "sample_rate": 20000.0, "transient": 0.0, "rtol": 1e-6, "method": "rk4"} | kwargs
     with pytest.raises(GeardynError) as err:
         integrate(healthy_model, args.pop("duration"), args.pop("sample_rate"), **args)
     assert err.value.parameter == parameter

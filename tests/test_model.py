@@ -77,7 +77,7 @@ def test_fourier_tvms_option(paper):
     r = paper.simulate(duration=0.4, transient=0.1, model=fourier)
     f, a = r.spectrum("dte", 1)
     lo, up = sideband_amplitudes(f, a, 750.0, 30.0, 2, tolerance_bins=0)
-    assert np.all(lo > 1e-3 * line_amplitude(f, a, 750.0))
+    assert np.all(lo > 1e-3 * line_amplitude(f, a, 750.0)) and np.all(up > 1e-3 * line_amplitude(f, a, 750.0))
 
 
 def test_friction_option(paper):

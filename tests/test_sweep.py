@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-
-from geardyn.sweep import STATUS_DONE, STATUS_FAILED, SweepSpec, open_sweep, run_sweep  # noqa: E402
+from geardyn.sweep import STATUS_DONE, STATUS_FAILED, SweepSpec, open_sweep, run_sweep
 
 SWEEP = {
     "case": "paper",
@@ -67,7 +66,7 @@ def test_killed_worker_loses_nothing(spec, serial, tmp_path):
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
                       silence_logs=50) as cluster, Client(cluster) as client:
         pids = client.run(os.getpid)
-        victim = sorted(pids)[0]
+        victim = min(pids)
 
         def killer():
             deadline = time.time() + 60

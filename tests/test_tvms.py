@@ -4,8 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from conftest import STEEL, spur_stage
+
 from geardyn.iso6336 import mesh_stiffness_c_gamma_alpha
 from geardyn.stiffness.tvms import StiffnessOptions, half_mesh_stiffness, mesh_angles, stage_mesh_stiffness
 

@@ -9,7 +9,8 @@ potential-energy method, tooth faults, lumped-parameter train dynamics and vibra
 <Stage 1 'stage1': herringbone z = 25/60>
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("geardyn")
@@ -21,7 +22,6 @@ from geardyn.io.case import Case, load_case
 from geardyn.train import Stage, Train
 
 __all__ = [
-    "__version__",
     "Case",
     "CaseError",
     "FaultError",
@@ -31,5 +31,6 @@ __all__ = [
     "SolverError",
     "Stage",
     "Train",
+    "__version__",
     "load_case",
 ]

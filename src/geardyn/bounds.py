@@ -39,7 +39,7 @@ class Bounds:
 
     def violation(self, value: float) -> str | None:
         """Why ``value`` is outside (``"must be ..."``), or ``None`` if it is inside (NaN is outside)."""
-        inside = value == value and all(
+        inside = not math.isnan(value) and all(
             b is None or ok(value, b) for b, ok in ((self.gt, float.__gt__), (self.ge, float.__ge__),
                                                     (self.lt, float.__lt__), (self.le, float.__le__)))
         return None if inside else f"must be {self.describe()}"

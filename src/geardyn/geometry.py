@@ -39,12 +39,12 @@ from geardyn.bounds import bounded, check_bounds
 from geardyn.errors import GeometryError
 
 __all__ = [
-    "involute",
-    "inverse_involute",
     "GearGeometry",
     "PairGeometry",
     "StageGeometry",
     "ToothProfile",
+    "inverse_involute",
+    "involute",
     "tooth_profile",
 ]
 
@@ -442,7 +442,7 @@ class PairGeometry:
         self.member(member)                          # validates the name
         return self.roll_angle_pinion(s) if member == "pinion" else self.roll_angle_gear(s)
 
-    def contact_height(self, member: Literal["pinion", "gear"], s, profile: "ToothProfile"):
+    def contact_height(self, member: Literal["pinion", "gear"], s, profile: ToothProfile):
         """Height above the root section of the contact at position ``s`` on the pinion's or the gear's
         tooth [m] (``profile`` is that tooth's section grid)."""
         return self.member(member).contact_position(self.roll_angle(member, s)) - profile.root_position

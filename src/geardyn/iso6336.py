@@ -20,12 +20,12 @@ from geardyn.geometry import PairGeometry
 
 __all__ = [
     "ISO_Q_COEFFICIENTS",
-    "virtual_teeth",
-    "theoretical_single_tooth_compliance",
     "basic_rack_factor",
-    "single_tooth_stiffness",
     "mesh_stiffness_c_gamma_alpha",
     "mesh_stiffness_iso",
+    "single_tooth_stiffness",
+    "theoretical_single_tooth_compliance",
+    "virtual_teeth",
 ]
 
 #: ``C_1 ... C_9`` of ISO 6336-1 eq. (76) for ``q'`` [mm um / N].

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from geardyn.bounds import bounded, check_bounds
 from geardyn.errors import GeometryError
 
-__all__ = ["Material", "STEEL", "contact_modulus", "shear_modulus"]
+__all__ = ["STEEL", "Material", "contact_modulus", "shear_modulus"]
 
 
 def shear_modulus(youngs_modulus, poisson_ratio):
@@ -55,7 +55,7 @@ class Material:
         """``G = E / (2 (1 + nu))`` [Pa]."""
         return shear_modulus(self.youngs_modulus, self.poisson_ratio)
 
-    def contact_modulus(self, other: "Material | None" = None) -> float:
+    def contact_modulus(self, other: Material | None = None) -> float:
         """:func:`contact_modulus` of this material against ``other`` (default itself) [Pa]."""
         other = other or self
         return contact_modulus(self.youngs_modulus, self.poisson_ratio, other.youngs_modulus, other.poisson_ratio)

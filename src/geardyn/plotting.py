@@ -17,10 +17,10 @@ __all__ = [
     "plot_campbell",
     "plot_dte_responses",
     "plot_fault_ladder_stiffness",
-    "plot_severity",
     "plot_fe_check",
     "plot_mesh_stiffness",
     "plot_revolution_stiffness",
+    "plot_severity",
     "plot_simulation",
     "plot_stage_stiffness",
 ]

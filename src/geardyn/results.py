@@ -27,16 +27,16 @@ if TYPE_CHECKING:  # pragma: no cover
     from geardyn.geometry import StageGeometry
 
 __all__ = [
-    "Result",
-    "Row",
-    "MeshStiffness",
-    "TimeResponse",
-    "SimulationResult",
     "FECheckResult",
-    "GrooveWidthRow",
-    "ISOComparison",
     "FaultReductions",
     "FaultTableRow",
+    "GrooveWidthRow",
+    "ISOComparison",
+    "MeshStiffness",
+    "Result",
+    "Row",
+    "SimulationResult",
+    "TimeResponse",
 ]
 
 

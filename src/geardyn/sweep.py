@@ -37,17 +37,18 @@ import itertools
 import time
 import tomllib
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Callable, Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from geardyn.errors import CaseError, GeardynError, GeardynWarning
 
-__all__ = ["SweepSpec", "load_sweep", "open_sweep", "run_case", "run_sweep", "AXES"]
+__all__ = ["AXES", "SweepSpec", "load_sweep", "open_sweep", "run_case", "run_sweep"]
 
 AXES = ("stage", "crack_percent", "pitting", "faulty_gear", "half", "input_speed_rpm", "input_torque_Nm",
         "noise_level", "sensor")
@@ -126,7 +127,7 @@ def load_sweep(name_or_path) -> SweepSpec:
 
 
 def _n_samples(spec: SweepSpec) -> int:
-    return int(round(spec.simulation.duration_s * spec.simulation.sample_rate_Hz))
+    return round(spec.simulation.duration_s * spec.simulation.sample_rate_Hz)
 
 
 def run_case(spec_json: str, params: dict, index: int) -> dict:

@@ -16,10 +16,10 @@ The objects only compose the functions underneath (``geardyn.geometry``, ``geard
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from geardyn.materials import STEEL, Material
 from geardyn.results import MeshStiffness, SimulationResult
 from geardyn.stiffness.tvms import PairModel, StiffnessOptions, ToothModel, stage_mesh_stiffness
 
-__all__ = ["Train", "Stage", "DYNAMICS_POSITIONS", "DYNAMICS_SLICES"]
+__all__ = ["DYNAMICS_POSITIONS", "DYNAMICS_SLICES", "Stage", "Train"]
 
 #: Positions per mesh period of the TVMS tables that drive the dynamics.
 DYNAMICS_POSITIONS = 128
@@ -186,7 +186,7 @@ class Train:
     def from_geometry(cls, geometries: Sequence[StageGeometry], input_speed: float, input_torque: float,
                       materials: Sequence[tuple[Material, Material]] | None = None,
                       bodies: Sequence[tuple[GearBody, GearBody]] | None = None, names: Sequence[str] | None = None,
-                      options: DynamicsOptions | None = None, title: str = "") -> "Train":
+                      options: DynamicsOptions | None = None, title: str = "") -> Train:
         """Build from stage geometries and the input speed [rad/s] and torque [N m] on the first pinion.
 
         ``materials`` and ``bodies`` give ``(pinion, gear)`` per stage (default steel and
@@ -204,7 +204,7 @@ class Train:
         return cls(stages, options, title)
 
     @classmethod
-    def from_case(cls, case) -> "Train":
+    def from_case(cls, case) -> Train:
         """Build from a validated :class:`~geardyn.io.case.Case`, a case-file path or a built-in case name."""
         from geardyn.io.case import Case, load_case, train_parts
 

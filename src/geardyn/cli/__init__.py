@@ -15,7 +15,7 @@ from geardyn.cli import analyze, faults, fe_check, modes, reproduce, simulate, s
 from geardyn.cli._common import EXIT_USAGE, Parser
 from geardyn.errors import GeardynError
 
-__all__ = ["build_parser", "main", "FLAGS"]
+__all__ = ["FLAGS", "build_parser", "main"]
 
 #: Library parameter (as named by :attr:`GeardynError.parameter`) -> the flag that sets it.
 FLAGS = {

@@ -28,8 +28,8 @@ __all__ = [
     "progress_bar",
     "select_stages",
     "stage_of",
-    "wrote",
     "write_figure",
+    "wrote",
 ]
 
 EXIT_USAGE = 2

@@ -7,11 +7,13 @@ Inputs are physics objects (geometry, materials, TVMS tables), never case files:
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
+from geardyn.bounds import bounded, check_bounds
+from geardyn.dynamics.friction import mesh_kinematics, xu_friction_coefficient
 from geardyn.dynamics.model import (
     Body,
     DynamicModel,
@@ -22,8 +24,6 @@ from geardyn.dynamics.model import (
     line_of_action_frame,
     mesh_gradient,
 )
-from geardyn.bounds import bounded, check_bounds
-from geardyn.dynamics.friction import mesh_kinematics, xu_friction_coefficient
 from geardyn.errors import GeardynError
 from geardyn.faults import ToothFault, faults_for_stage
 from geardyn.geometry import StageGeometry, slice_centres
@@ -285,7 +285,7 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
             grad = mesh_gradient(geo, sign, axial_sign(half), options.contact_point)
             table = np.asarray(st.tvms[half], dtype=float)
             if options.tvms == "fourier":
-                periods = int(round(st.table_period * geo.pinion.teeth / (2 * np.pi)))
+                periods = round(st.table_period * geo.pinion.teeth / (2 * np.pi))
                 table = fourier_tvms(table, options.fourier_order or 10 * max(periods, 1))
             Jp, Jg = bodies[p_idx[half]].polar_inertia, bodies[g_idx[half]].polar_inertia
             rbp, rbg = pair.pinion.base_radius, pair.gear.base_radius
@@ -391,7 +391,7 @@ def fault_table_periods(stage: StageGeometry, faults: Sequence[ToothFault]) -> i
 def stage_input(name: str, index: int, geometry: StageGeometry, pinion_material: Material, gear_material: Material,
                 pinion_speed: float, pinion_torque: float, pinion_body: GearBody, gear_body: GearBody,
                 faults: Sequence[ToothFault] = (), options: DynamicsOptions = DynamicsOptions(),
-                positions: int = 128, slices: int = 32, pair_model=None) -> "StageInput":
+                positions: int = 128, slices: int = 32, pair_model=None) -> StageInput:
     """Tabulate a stage for :func:`build_model`: its TVMS over the fault period, and its friction tables.
 
     The TVMS of each half is tabulated over :func:`fault_table_periods` mesh periods (one when

@@ -23,11 +23,11 @@ import numpy as np
 FASTMATH = {"contract", "arcp", "reassoc"}
 
 __all__ = [
-    "transmission_error",
     "table_position",
-    "table_value",
-    "transmission_error_series",
     "table_series",
+    "table_value",
+    "transmission_error",
+    "transmission_error_series",
 ]
 
 

@@ -12,7 +12,7 @@ Python only loops over output chunks (for the progress callback), never over tim
 from __future__ import annotations
 
 import time as _time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -22,8 +22,16 @@ from geardyn.dynamics.model import DynamicModel
 from geardyn.errors import GeardynError, SolverError
 from geardyn.results import TimeResponse
 
-__all__ = ["check_run", "compile_model", "first_order_eigenvalues", "integrate", "mesh_arrays", "reference_rhs",
-           "stable_step", "METHODS"]
+__all__ = [
+    "METHODS",
+    "check_run",
+    "compile_model",
+    "first_order_eigenvalues",
+    "integrate",
+    "mesh_arrays",
+    "reference_rhs",
+    "stable_step",
+]
 
 METHODS = ("rk4", "dopri54", "scipy-rk45", "scipy-dop853", "scipy-lsoda")
 
@@ -194,8 +202,8 @@ def integrate(model: DynamicModel, duration: float, sample_rate: float, *, trans
     if y0 is None:
         y0 = np.concatenate([q_static, np.zeros(n)])
     dt_out = 1.0 / sample_rate
-    n_transient = int(round(transient * sample_rate))
-    n_total = n_transient + int(round(duration * sample_rate))
+    n_transient = round(transient * sample_rate)
+    n_total = n_transient + round(duration * sample_rate)
     lam = np.abs(first_order_eigenvalues(model)).max()
     scale = max(np.abs(q_static).max(), np.abs(y0[:n]).max(), 1e-9)
     # diverged: non-finite, or beyond 1e6 times the static deflection (velocities: times lambda_max)

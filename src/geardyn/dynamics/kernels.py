@@ -24,8 +24,20 @@ from numba.extending import overload
 
 from geardyn.dynamics.excitation import FASTMATH, table_position, table_value, transmission_error
 
-__all__ = ["MeshArrays", "FullModel", "ReducedModel", "excitation_at", "excitation_buffers", "rhs", "rk4", "dopri54", "rhs_floor", "mesh_outputs", "evaluate",
-           "DOPRI_TABLEAU"]
+__all__ = [
+    "DOPRI_TABLEAU",
+    "FullModel",
+    "MeshArrays",
+    "ReducedModel",
+    "dopri54",
+    "evaluate",
+    "excitation_at",
+    "excitation_buffers",
+    "mesh_outputs",
+    "rhs",
+    "rhs_floor",
+    "rk4",
+]
 
 MeshArrays = namedtuple("MeshArrays", [
     "dofs",        # (M, 12) int64: global DOF of each gradient entry

@@ -33,14 +33,14 @@ from geardyn.materials import Material
 __all__ = [
     "DOF_LABELS",
     "Body",
+    "DynamicModel",
+    "LineOfActionFrame",
     "Mesh",
     "Spring",
-    "DynamicModel",
-    "half_inertia",
     "groove_coupling_stiffness",
-    "mesh_gradient",
+    "half_inertia",
     "line_of_action_frame",
-    "LineOfActionFrame",
+    "mesh_gradient",
 ]
 
 DOF_LABELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")

@@ -21,7 +21,7 @@ accuracy limit (about ``T_m / 80``). Linear meshes only (no backlash, contact lo
 from __future__ import annotations
 
 import time as _time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -103,7 +103,7 @@ def integrate_reduced(model: DynamicModel, duration: float, sample_rate: float, 
     dt_out = 1.0 / sample_rate
     per = max(1, int(np.ceil(dt_out / h)))
     h = dt_out / per
-    n_transient, n_record = int(round(transient * sample_rate)), int(round(duration * sample_rate))
+    n_transient, n_record = round(transient * sample_rate), round(duration * sample_rate)
     q_static = model.static_solution()
     te_mean = np.array([m.te_mean for m in model.meshes])
     eta0 = Phi.T @ (model.mass * (q_static - R @ (F0 + G.T @ (red.kbar * te_mean))))

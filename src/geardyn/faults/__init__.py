@@ -20,8 +20,8 @@ from geardyn.faults.damage import (
 from geardyn.faults.pitting import PITTING_LEVELS, Pit, pitting_layout
 
 __all__ = [
-    "CRACK_LEVELS",
     "COUPLING_CASES",
+    "CRACK_LEVELS",
     "PITTING_LEVELS",
     "DamagedTooth",
     "Pit",

@@ -22,7 +22,7 @@ import numpy as np
 from geardyn.errors import FaultError
 from geardyn.geometry import ToothProfile
 
-__all__ = ["Pit", "PITTING_LEVELS", "pitting_layout", "pit_loaded_half_thickness", "pit_footprints"]
+__all__ = ["PITTING_LEVELS", "Pit", "pit_footprints", "pit_loaded_half_thickness", "pitting_layout"]
 
 #: The seed's Table 2: level -> (number of pits, radius [m], depth [m]).
 PITTING_LEVELS: dict[str, tuple[int, float, float]] = {

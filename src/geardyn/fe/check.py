@@ -20,7 +20,7 @@ from geardyn.results import FECheckResult
 from geardyn.stiffness.components import hertz_stiffness_linear, section_integrals
 from geardyn.stiffness.tvms import ToothModel
 
-__all__ = ["transverse_slice", "fe_check"]
+__all__ = ["fe_check", "transverse_slice"]
 
 
 def transverse_slice(gear: GearGeometry) -> GearGeometry:

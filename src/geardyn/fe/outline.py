@@ -15,7 +15,7 @@ import numpy as np
 from geardyn.errors import GeometryError
 from geardyn.geometry import GearGeometry
 
-__all__ = ["tooth_flank", "gear_outline"]
+__all__ = ["gear_outline", "tooth_flank"]
 
 
 def tooth_flank(gear: GearGeometry, points: int = 60) -> np.ndarray:

@@ -278,9 +278,9 @@ def cantilever_fe(length: float, height: float, material: Material, mesh_size: f
     deflection is the section's rigid motion at the end.
     """
     _require()
+    import scipy.sparse.linalg as spla
     from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, LinearForm, MeshTri, asm
     from skfem.models.elasticity import lame_parameters, linear_elasticity
-    import scipy.sparse.linalg as spla
 
     pts = np.array([[0, -height / 2], [length, -height / 2], [length, height / 2], [0, height / 2]])
     p, tri = _mesh(pts, 0.0, lambda lines: [], mesh_size, mesh_size, None, None)

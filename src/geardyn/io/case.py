@@ -23,21 +23,20 @@ from geardyn.faults import Pit, RootCrack, ToothFault, damaged_teeth, halves_of
 from geardyn.geometry import GearGeometry, StageGeometry
 from geardyn.materials import Material
 
-
 __all__ = [
+    "Case",
+    "GearSpec",
     "MaterialSpec",
     "OperatingSpec",
-    "GearSpec",
     "StageSpec",
-    "Case",
-    "load_case",
-    "parse_case",
     "builtin_cases",
-    "stage_geometry",
-    "stage_faults",
-    "gear_material",
     "dynamics_options",
     "gear_body",
+    "gear_material",
+    "load_case",
+    "parse_case",
+    "stage_faults",
+    "stage_geometry",
     "train_parts",
 ]
 
@@ -354,15 +353,15 @@ def dynamics_options(case: Case, **overrides):
     """SI :class:`~geardyn.dynamics.build.DynamicsOptions` of the case's ``[dynamics]`` table."""
     d = case.dynamics
     phases = d.transmission_error_phase_deg or [0.0] * len(d.transmission_error_um)
-    opts = dict(
-        mesh_damping_ratio=d.mesh_damping_ratio, coupling_damping_ratio=d.coupling_damping_ratio,
-        shaft_stiffness=d.shaft_stiffness_Nm_per_rad, shaft_damping_ratio=d.shaft_damping_ratio,
-        load_damping=d.load_damping_Nms_per_rad, te_mean=d.mean_transmission_error_um / 1e6,
-        te_amplitudes=tuple(a / 1e6 for a in d.transmission_error_um),
-        te_phases=tuple(np.deg2rad(phases)), backlash=d.backlash_um / 1e6, contact_loss=d.contact_loss,
-        contact_point=d.contact_point, tvms=d.tvms, fourier_order=d.fourier_order, friction=d.friction,
-        friction_coefficient=d.friction_coefficient, viscosity_cP=d.viscosity_cP, roughness_um=d.roughness_um,
-    )
+    opts = {
+        "mesh_damping_ratio": d.mesh_damping_ratio, "coupling_damping_ratio": d.coupling_damping_ratio,
+        "shaft_stiffness": d.shaft_stiffness_Nm_per_rad, "shaft_damping_ratio": d.shaft_damping_ratio,
+        "load_damping": d.load_damping_Nms_per_rad, "te_mean": d.mean_transmission_error_um / 1e6,
+        "te_amplitudes": tuple(a / 1e6 for a in d.transmission_error_um),
+        "te_phases": tuple(np.deg2rad(phases)), "backlash": d.backlash_um / 1e6, "contact_loss": d.contact_loss,
+        "contact_point": d.contact_point, "tvms": d.tvms, "fourier_order": d.fourier_order, "friction": d.friction,
+        "friction_coefficient": d.friction_coefficient, "viscosity_cP": d.viscosity_cP, "roughness_um": d.roughness_um,
+    }
     opts.update(overrides)
     return DynamicsOptions(**opts)
 
@@ -389,11 +388,11 @@ def train_parts(case: Case) -> dict:
     torque = case.operating.input_torque_Nm
     stages = []
     for i, spec in enumerate(case.stage):
-        stages.append(dict(
-            index=i + 1, name=spec.name, geometry=stage_geometry(case, i),
-            pinion_material=gear_material(case, i, "pinion"), gear_material=gear_material(case, i, "gear"),
-            pinion_speed=speed, pinion_torque=torque, faults=stage_faults(case, i),
-            pinion_body=gear_body(case, i, "pinion"), gear_body=gear_body(case, i, "gear")))
+        stages.append({
+            "index": i + 1, "name": spec.name, "geometry": stage_geometry(case, i),
+            "pinion_material": gear_material(case, i, "pinion"), "gear_material": gear_material(case, i, "gear"),
+            "pinion_speed": speed, "pinion_torque": torque, "faults": stage_faults(case, i),
+            "pinion_body": gear_body(case, i, "pinion"), "gear_body": gear_body(case, i, "gear")})
         ratio = spec.gear.teeth / spec.pinion.teeth
         speed, torque = speed / ratio, torque * ratio
     return {"stages": stages, "options": dynamics_options(case)}

@@ -18,9 +18,9 @@ import io
 import json
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -39,7 +39,7 @@ from geardyn.reproduction.tables import (
 )
 from geardyn.train import Train
 
-__all__ = ["reproduce", "render_html", "SETTINGS", "STEPS"]
+__all__ = ["SETTINGS", "STEPS", "render_html", "reproduce"]
 
 SETTINGS = {
     "quick": {"slices": 32, "positions": 128, "duration": 0.4, "transient": 0.1, "fe_positions": 5,
@@ -85,7 +85,7 @@ def _iso(run: _Run) -> None:
 
 
 def _table3(run: _Run) -> None:
-    kw = dict(positions=run.cfg["positions"], slices=run.cfg["slices"])
+    kw = {"positions": run.cfg["positions"], "slices": run.cfg["slices"]}
     run.results["table3"] = {
         "stage": "stage1", "instant": "t1",
         "rows": [r.to_dict() for r in fault_table(run.train.stage(1), instant="t1", **kw)],

@@ -9,10 +9,11 @@ reproduced, docs/theory.md says why.
 from __future__ import annotations
 
 import dataclasses
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
+from geardyn.errors import GeardynError
 from geardyn.faults import (
     CRACK_LEVELS,
     PITTING_LEVELS,
@@ -23,7 +24,6 @@ from geardyn.faults import (
     pit_engagement_angle,
     resolve_pits,
 )
-from geardyn.errors import GeardynError
 from geardyn.iso6336 import mesh_stiffness_c_gamma_alpha
 from geardyn.reproduction.reference_study import (
     CRACK_PITTING_LADDER,
@@ -40,14 +40,14 @@ from geardyn.stiffness.tvms import StiffnessOptions, stage_mesh_stiffness
 from geardyn.train import Stage
 
 __all__ = [
-    "ladder_fault",
-    "response_tables",
-    "sideband_rows",
     "fault_instants",
     "fault_reductions",
     "fault_table",
     "groove_width_study",
     "iso_comparison",
+    "ladder_fault",
+    "response_tables",
+    "sideband_rows",
 ]
 
 def groove_width_study(stage: Stage, groove_widths_mm: Sequence[float], slices: int = 64,
@@ -147,7 +147,7 @@ def fault_reductions(stage: Stage, faults: Sequence[ToothFault], positions: int 
     window = engagement_window(stage.geometry, first.member, first.tooth, positions)
     t1, t2 = fault_instants(stage, first)
     angles = np.concatenate([window, [t1] + ([t2] if t2 is not None else [])])
-    kw = dict(slices=slices, hertz=hertz, pinion_angle=angles)
+    kw = {"slices": slices, "hertz": hertz, "pinion_angle": angles}
     k_h = stage.mesh_stiffness(faults=(), **kw).total
     k_f = stage.mesh_stiffness(faults=faults, **kw).total
     drop = (k_h - k_f) / k_h * 100
@@ -179,15 +179,15 @@ def fault_table(stage: Stage, member: str = "pinion", tooth: int = 0, halves: tu
     if instant not in ("t1", "t2", "max"):
         raise GeardynError(f"instant = {instant!r}: allowed t1, t2, max", parameter="instant")
     window = engagement_window(stage.geometry, member, tooth, positions)
-    kw = dict(slices=slices)
+    kw = {"slices": slices}
     rows = []
-    for p_name, _ in PITTING_LEVELS.items():
+    for p_name in PITTING_LEVELS:
         pit_fault = ToothFault(member, tooth, halves, None, p_name)
         t1, t2 = fault_instants(stage, pit_fault)
         angles = np.concatenate([window, [t1, t2]])
         k_h = stage.mesh_stiffness(pinion_angle=angles, faults=(), **kw).total
 
-        def drop(fault):
+        def drop(fault, angles=angles, k_h=k_h):
             return (k_h - stage.mesh_stiffness(pinion_angle=angles, faults=[fault], **kw).total) / k_h * 100
 
         d_pit = drop(pit_fault)

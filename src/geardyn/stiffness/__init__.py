@@ -17,8 +17,8 @@ from geardyn.stiffness.components import (
 )
 from geardyn.stiffness.tvms import (
     MeshStiffness,
-    StiffnessOptions,
     PairModel,
+    StiffnessOptions,
     ToothModel,
     half_mesh_stiffness,
     mesh_angles,
@@ -26,19 +26,19 @@ from geardyn.stiffness.tvms import (
 )
 
 __all__ = [
+    "MeshStiffness",
+    "PairModel",
+    "StiffnessOptions",
+    "ToothModel",
     "axial_compliance",
     "bending_compliance",
     "fillet_foundation_compliance",
+    "half_mesh_stiffness",
     "hertz_stiffness_linear",
     "hertz_stiffness_nonlinear",
+    "mesh_angles",
     "sainsot_coefficients",
     "section_integrals",
     "shear_compliance",
-    "MeshStiffness",
-    "StiffnessOptions",
-    "PairModel",
-    "ToothModel",
-    "half_mesh_stiffness",
-    "mesh_angles",
     "stage_mesh_stiffness",
 ]

@@ -49,15 +49,15 @@ __all__ = [
     "SAINSOT_COEFFICIENTS",
     "SAINSOT_VALIDITY",
     "SectionIntegrals",
-    "section_integrals",
-    "cantilever_compliances",
-    "bending_compliance",
-    "shear_compliance",
     "axial_compliance",
-    "sainsot_coefficients",
+    "bending_compliance",
+    "cantilever_compliances",
     "fillet_foundation_compliance",
     "hertz_stiffness_linear",
     "hertz_stiffness_nonlinear",
+    "sainsot_coefficients",
+    "section_integrals",
+    "shear_compliance",
 ]
 
 #: Polynomial coefficients ``(A_i, B_i, C_i, D_i, E_i, F_i)`` of Sainsot et al. 2004, Table 1:

@@ -57,7 +57,7 @@ def tooth_compliances_quad(gear: GearGeometry, roll_angle: float, youngs_modulus
     def axial(a):
         return (a2 - a) * np.cos(a) * s1**2 / (2 * E * L * (np.sin(a) + (a2 - a) * np.cos(a)))
 
-    opts = dict(epsabs=0.0, epsrel=1e-10, limit=200)
+    opts = {"epsabs": 0.0, "epsrel": 1e-10, "limit": 200}
     out = {name: quad(f, -a1, a_end, **opts)[0] for name, f in (("bending", bend), ("shear", shear),
                                                                  ("axial", axial))}
     if gear.root_below_base:

@@ -27,9 +27,9 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from functools import cached_property
-from typing import Literal, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
@@ -56,14 +56,14 @@ from geardyn.stiffness.components import (
 )
 
 __all__ = [
-    "StiffnessOptions",
-    "ToothModel",
-    "PairModel",
     "HalfMeshStiffness",
     "MeshStiffness",
+    "PairModel",
+    "StiffnessOptions",
+    "ToothModel",
     "half_mesh_stiffness",
-    "stage_mesh_stiffness",
     "mesh_angles",
+    "stage_mesh_stiffness",
 ]
 
 HertzModel = Literal["linear", "nonlinear"]
@@ -120,7 +120,7 @@ class ToothModel:
     sainsot: dict
 
     @classmethod
-    def build(cls, gear: GearGeometry, material: Material, profile_nodes: int = 2000) -> "ToothModel":
+    def build(cls, gear: GearGeometry, material: Material, profile_nodes: int = 2000) -> ToothModel:
         """Tabulate the healthy tooth of ``gear`` made of ``material``."""
         profile = tooth_profile(gear, n_involute=profile_nodes, n_straight=max(profile_nodes // 10, 20))
         return cls(gear, material, profile, section_integrals(profile), sainsot_coefficients(gear))
@@ -164,7 +164,7 @@ class PairModel:
     gear_table: np.ndarray
 
     @classmethod
-    def build(cls, pair: PairGeometry, pinion: ToothModel, gear: ToothModel, table_points: int = 4097) -> "PairModel":
+    def build(cls, pair: PairGeometry, pinion: ToothModel, gear: ToothModel, table_points: int = 4097) -> PairModel:
         s = np.linspace(0.0, pair.path_of_contact, table_points)
         u1, u2 = pair.roll_angle_pinion(s), pair.roll_angle_gear(s)
         return cls(pair, pinion, gear, s,
@@ -375,7 +375,7 @@ def _slice_stiffness_nonlinear_hertz(compliance, width, model: PairModel, normal
 
 def mesh_angles(pinion_teeth: int, positions: int, periods: float = 1.0) -> np.ndarray:
     """Pinion angles of ``positions`` equal steps per mesh period over ``periods`` periods [rad]."""
-    n = int(round(positions * periods))
+    n = round(positions * periods)
     return np.arange(n) * (2 * np.pi / pinion_teeth) / positions
 
 
