@@ -1,8 +1,30 @@
-"""Natural frequencies and mode shapes of the mean-stiffness system (MODEL.md §10.9).
+"""Modes of the mean-stiffness system: undamped (``K phi = omega^2 M phi``) and damped (state space).
 
-The undamped generalised eigenproblem ``K_mean phi = omega^2 M phi``, solved with
-:func:`scipy.linalg.eigh`. The train has one free rigid-body rotation (all ``theta_z`` free); it
-shows as a zero frequency and is flagged.
+Undamped (:func:`modal_analysis`): the generalised eigenproblem ``K_mean phi = omega^2 M phi``,
+solved with :func:`scipy.linalg.eigh`. The train has one free rigid-body rotation (all
+``theta_z`` free); it shows as a zero frequency and is flagged.
+
+Damped (:func:`damped_modal_analysis`, docs/theory.md §12): the eigenvalues ``lambda`` and complex
+shapes ``psi`` of the first-order system ``[[0, I], [-M^-1 K, -M^-1 C]]`` with the mean mesh
+stiffness and every damper (supports, couplings, shafts, meshes, the output load). Each root obeys
+the scalar quadratic ``m* lambda^2 + c* lambda + k* = 0`` with ``m* = psi^H M psi``,
+``c* = psi^H C psi`` and ``k* = psi^H K psi`` (real, as ``M``, ``C``, ``K`` are real symmetric),
+so every mode has a well-defined undamped frequency ``sqrt(k*/m*)`` and damping ratio
+``zeta = c* / (2 sqrt(k* m*))``. For an oscillating mode these are ``|lambda|`` and
+``-Re(lambda)/|lambda|``, as in ROSS's ``run_modal`` (``wn = |lambda|``,
+``log_dec = 2 pi zeta / sqrt(1 - zeta^2)``); a real (non-oscillating) root keeps ``zeta >= 1``
+from the same quadratic instead of ROSS's ``zeta = 1``.
+
+The modal strain energy of each element, ``psi^H K_e psi / psi^H K psi`` (the finite-element
+practice of modal strain-energy fractions), splits every mode over the meshes, the supports, the
+left-right couplings and the shafts; the fractions sum to 1 because ``K = sum K_e``. Velex & Ajmi
+(2007) use the mesh's share to estimate dynamic tooth loads.
+
+References
+----------
+.. [1] P. Velex, M. Ajmi (2007). Dynamic tooth loads and quasi-static transmission errors in
+   helical gears - Approximate dynamic factor formulae. *Mech. Mach. Theory* 42(11):1512-1526.
+.. [2] ROSS rotordynamic open-source software, ``Rotor.run_modal`` (log decrement, ``wn``, ``wd``).
 """
 
 from __future__ import annotations
@@ -12,9 +34,18 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from geardyn.dynamics.model import DynamicModel
+from geardyn.dynamics.assembly import DynamicModel
+from geardyn.errors import GeardynError
 
-__all__ = ["Modes", "mesh_harmonic_modes", "modal_analysis"]
+__all__ = [
+    "DampedModes",
+    "Modes",
+    "complex_modes",
+    "damped_modal_analysis",
+    "element_stiffness",
+    "modal_analysis",
+    "support_damping_ratios",
+]
 
 
 @dataclass(frozen=True)
@@ -64,24 +95,325 @@ def modal_analysis(model: DynamicModel) -> Modes:
     return Modes(freq, phi, frac, list(model.dof_names), freq < max(1e-3, 1e-6 * freq.max()))
 
 
-def mesh_harmonic_modes(modes: Modes, mesh_frequencies: dict[str, float], harmonics: int = 5) -> list[dict]:
-    """The elastic mode nearest to each of the first ``harmonics`` harmonics of each stage's mesh frequency.
+# --- damped modes -------------------------------------------------------------------------------
+#: A root with ``|Im(lambda)| <= IMAG_TOL |lambda|`` is real (non-oscillating). Critically damped
+#: supports (the paper's gear halves: c = 2 sqrt(k m) exactly) are defective double roots that the
+#: eigensolver splits by about sqrt(eps) |lambda| = 1.5e-8 |lambda|; 1e-6 keeps them real.
+IMAG_TOL = 1e-6
+#: A root is the free rigid rotation (or its load-damped twin) when ``k*/m*`` is below
+#: ``RIGID_TOL`` times the largest ``|lambda|^2``: round-off of the free mode is ~eps |K|.
+RIGID_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class DampedModes:
+    """Damped modes of a linear system ``M q'' + C q' + K q = 0`` (one entry per mode).
+
+    Every complex-conjugate pair of roots is one oscillating mode (the root with ``Im > 0`` is
+    kept); every real root is one non-oscillating (overdamped) mode. Modes are sorted by undamped
+    frequency. Shapes are scaled so that their largest component is real and 1.
+
+    Attributes
+    ----------
+    eigenvalue : ndarray of complex, shape (r,)
+        Root ``lambda`` [1/s] (``Im >= 0``).
+    frequency : ndarray, shape (r,)
+        Damped frequency ``Im(lambda) / 2 pi`` [Hz]; 0 for a non-oscillating mode.
+    undamped_frequency : ndarray, shape (r,)
+        ``sqrt(k*/m*) / 2 pi`` [Hz] (``|lambda| / 2 pi`` for an oscillating mode, ROSS's ``wn``).
+    damping_ratio : ndarray, shape (r,)
+        ``zeta = c* / (2 sqrt(k* m*))`` [-] (``-Re(lambda)/|lambda|`` when oscillating; >= 1 for
+        a real root). ``inf`` for the rigid rotation damped by the load (``k* = 0``).
+    log_decrement : ndarray, shape (r,)
+        ``2 pi zeta / sqrt(1 - zeta^2) = -2 pi Re(lambda)/Im(lambda)`` [-] (ROSS's definition);
+        ``inf`` for a non-oscillating mode.
+    oscillating : ndarray of bool, shape (r,)
+    rigid : ndarray of bool, shape (r,)
+        The free rigid rotation (``lambda = 0``) and its load-damped twin (``k* ~ 0``); their
+        energy fractions are 0.
+    shapes : ndarray of complex, shape (n, r)
+        Displacement part ``psi`` of each root's eigenvector [m or rad, arbitrary scale].
+    kinetic_fraction : ndarray, shape (n, r)
+        ``m_i |psi_i|^2 / psi^H M psi``: each DOF's share of the mode's kinetic energy (sums to 1).
+    element_energy : ndarray, shape (E, r)
+        Modal strain-energy fraction ``psi^H K_e psi / psi^H K psi`` of each element (sums to 1
+        over the elements of an elastic mode; 0 for a rigid one).
+    element_names : list of str, length E
+    element_kinds : list of str, length E
+        ``"mesh"``, ``"support"``, ``"coupling"`` or ``"shaft"``.
+    element_stage : ndarray of int, shape (E,)
+        1-based stage of a mesh or of the body/bodies an element belongs to (0: none).
+    dof_names : list of str
+    dof_stage : ndarray of int, shape (n,)
+        1-based stage of each DOF's body (0: unknown).
+    """
+
+    eigenvalue: np.ndarray
+    frequency: np.ndarray
+    undamped_frequency: np.ndarray
+    damping_ratio: np.ndarray
+    log_decrement: np.ndarray
+    oscillating: np.ndarray
+    rigid: np.ndarray
+    shapes: np.ndarray
+    kinetic_fraction: np.ndarray
+    element_energy: np.ndarray
+    element_names: list
+    element_kinds: list
+    element_stage: np.ndarray
+    dof_names: list
+    dof_stage: np.ndarray
+
+    def __len__(self) -> int:
+        return self.eigenvalue.size
+
+    @property
+    def stages(self) -> list[int]:
+        """1-based stage numbers that have meshes."""
+        return sorted({int(s) for s, k in zip(self.element_stage, self.element_kinds) if k == "mesh"})
+
+    def energy_fraction(self, kind: str, stage: int | None = None) -> np.ndarray:
+        """Summed strain-energy fraction of all elements of ``kind`` (of ``stage``), shape (r,)."""
+        sel = np.array([k == kind and (stage is None or s == stage)
+                        for k, s in zip(self.element_kinds, self.element_stage)], dtype=bool)
+        return self.element_energy[sel].sum(axis=0)
+
+    @property
+    def mesh_energy_fraction(self) -> np.ndarray:
+        """Strain-energy fraction of each stage's meshes (both halves), shape (stages, r)."""
+        return np.array([self.energy_fraction("mesh", s) for s in self.stages])
+
+    @property
+    def dominant_stage(self) -> np.ndarray:
+        """Stage whose bodies hold the largest share of each mode's kinetic energy, shape (r,)."""
+        stages = np.array(self.stages)
+        share = np.array([self.kinetic_fraction[self.dof_stage == s].sum(axis=0) for s in stages])
+        return stages[np.argmax(share, axis=0)]
+
+    def dominant(self, mode: int, count: int = 3) -> list[tuple[str, float]]:
+        """The ``count`` DOFs with the largest kinetic-energy share in a mode."""
+        frac = self.kinetic_fraction[:, mode]
+        order = np.argsort(frac)[::-1][:count]
+        return [(self.dof_names[i], float(frac[i])) for i in order]
+
+    def mesh_mode(self, stage: int) -> int:
+        """Index of the mode with the largest strain-energy fraction in ``stage``'s meshes."""
+        return int(np.argmax(np.where(self.rigid, -1.0, self.energy_fraction("mesh", stage))))
+
+    def mesh_participation(self, frequency: float, stage: int) -> np.ndarray:
+        """Each mode's share of the mesh compliance of ``stage`` at ``frequency`` [Hz], shape (r,).
+
+        ``rho_s / |1 - r^2 + 2 i zeta r|`` with ``r = f / f_n``: the modal expansion of the mesh
+        receptance ``g^T H(omega) g`` of a proportionally damped system, where each mode enters
+        with ``(g^T phi)^2 = rho_s omega_n^2 / k_s`` (``rho_s`` the stage's mesh strain-energy
+        fraction, Velex & Ajmi 2007). Rigid modes score 0.
+        """
+        r = frequency / np.where(self.rigid, 1.0, self.undamped_frequency)
+        zeta = np.where(np.isfinite(self.damping_ratio), self.damping_ratio, 0.0)
+        amp = 1.0 / np.abs(1 - r**2 + 2j * zeta * r)
+        return np.where(self.rigid, 0.0, self.energy_fraction("mesh", stage) * amp)
+
+    def nearest_mesh_mode(self, frequency: float, stage: int) -> int:
+        """The mode that dominates ``stage``'s mesh response at ``frequency`` [Hz].
+
+        Picked by the stage's mesh strain-energy fraction weighted by the mode's amplification
+        at that frequency (:meth:`mesh_participation`), not by the nearest frequency: a mode
+        with no strain energy in the mesh cannot be excited by it.
+        """
+        return int(np.argmax(self.mesh_participation(frequency, stage)))
+
+    def mode_dict(self, i: int, count: int = 3) -> dict:
+        """One mode as the JSON of ``geardyn modes --json`` (keys of issue 17)."""
+        osc = bool(self.oscillating[i])
+        zeta = float(self.damping_ratio[i])
+        return {
+            "mode": i + 1,
+            "frequency_Hz": float(self.frequency[i]),
+            "undamped_frequency_Hz": float(self.undamped_frequency[i]),
+            "damping_ratio": zeta if np.isfinite(zeta) else None,
+            "log_decrement": float(self.log_decrement[i]) if osc else None,
+            "oscillating": osc,
+            "rigid": bool(self.rigid[i]),
+            "eigenvalue_per_s": [float(self.eigenvalue[i].real), float(self.eigenvalue[i].imag)],
+            "mesh_energy_fraction": {f"stage{s}": float(self.energy_fraction("mesh", s)[i]) for s in self.stages},
+            "support_energy_fraction": float(self.energy_fraction("support")[i]),
+            "coupling_energy_fraction": float(self.energy_fraction("coupling")[i]),
+            "shaft_energy_fraction": float(self.energy_fraction("shaft")[i]),
+            "dominant_stage": int(self.dominant_stage[i]),
+            "dominant_dofs": [{"dof": d, "kinetic_energy_fraction": x} for d, x in self.dominant(i, count)],
+        }
+
+    def to_dict(self) -> dict:
+        """Every mode as :meth:`mode_dict`, plus the element names."""
+        return {"modes": [self.mode_dict(i) for i in range(len(self))], "elements": [
+            {"name": n, "kind": k, "stage": int(s)} for n, k, s in
+            zip(self.element_names, self.element_kinds, self.element_stage)]}
+
+
+def element_stiffness(model: DynamicModel) -> tuple[list, list, list, np.ndarray]:
+    """The mean-stiffness matrix split into elements (meshes, supports, couplings, shafts).
+
+    Returns
+    -------
+    (names, kinds, matrices, stage)
+        ``matrices`` is a list of dense (n, n) arrays [N/m, N m/rad] whose sum is
+        ``model.mean_stiffness_matrix()``; ``kinds`` are ``"mesh"``, ``"support"``, ``"coupling"``,
+        ``"shaft"``; ``stage`` (E,) the 1-based stage of each (0 when unknown).
+    """
+    n = model.n_dof
+    body_stage = _body_stages(model)
+    names, kinds, mats, stage = [], [], [], []
+    for m in model.meshes:
+        K = np.zeros((n, n))
+        idx = m.dofs()
+        K[np.ix_(idx, idx)] = m.mean_stiffness * np.outer(m.gradient, m.gradient)
+        names.append(m.name)
+        kinds.append("mesh")
+        mats.append(K)
+        stage.append(m.stage)
+    for i, b in enumerate(model.bodies):
+        d = np.zeros(n)
+        d[6 * i:6 * i + 3] = b.support_stiffness
+        d[6 * i + 3:6 * i + 5] = b.tilt_stiffness
+        names.append(f"{b.name} support")
+        kinds.append("support")
+        mats.append(np.diag(d))
+        stage.append(body_stage[i])
+    for s in model.springs:
+        K = np.zeros((n, n))
+        for d in range(6):
+            a, c = 6 * s.body_a + d, 6 * s.body_b + d
+            K[a, a] += s.stiffness[d]
+            K[c, c] += s.stiffness[d]
+            K[a, c] -= s.stiffness[d]
+            K[c, a] -= s.stiffness[d]
+        shaft = body_stage[s.body_a] != body_stage[s.body_b]
+        names.append(s.name or f"spring {model.bodies[s.body_a].name} - {model.bodies[s.body_b].name}")
+        kinds.append("shaft" if shaft else "coupling")
+        mats.append(K)
+        stage.append(0 if shaft else body_stage[s.body_a])
+    return names, kinds, mats, np.array(stage, dtype=int)
+
+
+def _body_stages(model: DynamicModel) -> list[int]:
+    stage = [0] * len(model.bodies)
+    for m in model.meshes:
+        stage[m.pinion_body] = m.stage
+        stage[m.gear_body] = m.stage
+    return stage
+
+
+def complex_modes(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray):
+    """Roots and displacement shapes of ``M q'' + C q' + K q = 0``, one per mode.
+
+    The state matrix ``A = [[0, I], [-M^-1 K, -M^-1 C]]`` (``M`` diagonal) is solved with LAPACK's
+    ``geev`` (right vectors only). Of a complex-conjugate pair the root with ``Im > 0`` is kept;
+    real roots are kept one by one.
 
     Parameters
     ----------
-    modes : Modes
-    mesh_frequencies : dict
-        Stage name -> mesh frequency [Hz].
+    mass : ndarray, shape (n,)
+        Diagonal of ``M`` [kg, kg m^2].
+    damping, stiffness : ndarray, shape (n, n)
+        Symmetric ``C`` [N s/m ...] and ``K`` [N/m ...].
+
+    Returns
+    -------
+    (eigenvalue, shapes, oscillating)
+        ``eigenvalue`` (r,) complex [1/s]; ``shapes`` (n, r) complex; ``oscillating`` (r,) bool.
+    """
+    mass = np.asarray(mass, dtype=float)
+    n = mass.size
+    C = np.asarray(damping, dtype=float)
+    K = np.asarray(stiffness, dtype=float)
+    if mass.ndim != 1 or C.shape != (n, n) or K.shape != (n, n):
+        raise GeardynError(f"mass must have shape (n,) and damping, stiffness (n, n); got {mass.shape}, "
+                           f"{C.shape}, {K.shape}")
+    if not (np.all(mass > 0) and np.all(np.isfinite(C)) and np.all(np.isfinite(K))):
+        raise GeardynError("mass must be > 0, damping and stiffness finite")
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -K / mass[:, None]
+    A[n:, n:] = -C / mass[:, None]
+    lam, V = scipy.linalg.eig(A, check_finite=False, overwrite_a=True)
+    real = np.abs(lam.imag) <= IMAG_TOL * np.maximum(np.abs(lam), 1e-300)
+    keep = real | (lam.imag > 0)
+    lam = np.where(real, lam.real, lam)[keep]
+    psi = V[:n, keep]
+    return lam, psi, ~real[keep]
+
+
+def damped_modal_analysis(model: DynamicModel) -> DampedModes:
+    """Damped modes of ``model``'s mean-stiffness system with all its dampers (docs/theory.md §12).
+
+    Parameters
+    ----------
+    model : DynamicModel
+
+    Returns
+    -------
+    DampedModes
+        Frequencies [Hz], damping ratios, log decrements (ROSS), complex shapes, kinetic-energy
+        fractions per DOF and modal strain-energy fractions per element (meshes per stage,
+        supports, left-right couplings, shafts).
+    """
+    M = model.mass
+    K = model.mean_stiffness_matrix()
+    C = model.damping_matrix()
+    lam, psi, osc = complex_modes(M, C, K)
+    names, kinds, mats, el_stage = element_stiffness(model)
+    return _assemble(lam, psi, osc, M, C, K, mats, names, kinds, el_stage, list(model.dof_names),
+                     np.repeat(_body_stages(model), 6))
+
+
+def _assemble(lam, psi, osc, M, C, K, mats, names, kinds, el_stage, dof_names, dof_stage) -> DampedModes:
+    # scale: largest component real and 1
+    big = psi[np.argmax(np.abs(psi), axis=0), np.arange(psi.shape[1])]
+    psi = psi / big
+    m_star = np.einsum("i,ir->r", M, np.abs(psi) ** 2)
+    c_star = np.einsum("ir,ij,jr->r", psi.conj(), C, psi).real
+    k_star = np.einsum("ir,ij,jr->r", psi.conj(), K, psi).real
+    lam_max2 = np.max(np.abs(lam)) ** 2
+    rigid = k_star / m_star <= RIGID_TOL * lam_max2
+    w_n = np.sqrt(np.clip(np.where(osc, np.abs(lam) ** 2, k_star / m_star), 0, None))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zeta_q = c_star / (2 * np.sqrt(np.clip(k_star, 0, None) * m_star))
+        zeta = np.where(osc, -lam.real / np.abs(lam), zeta_q)
+        zeta = np.where(rigid & ~osc, np.where(np.abs(lam) > 0, np.inf, 0.0), zeta)
+        logdec = np.where(osc, -2 * np.pi * lam.real / np.where(osc, lam.imag, 1.0), np.inf)
+    w_n = np.where(rigid, 0.0, w_n)
+    freq = np.where(osc, lam.imag, 0.0) / (2 * np.pi)
+    kin = M[:, None] * np.abs(psi) ** 2 / m_star
+    energy = np.array([np.einsum("ir,ij,jr->r", psi.conj(), Ke, psi).real for Ke in mats])
+    energy = np.where(rigid, 0.0, energy / np.where(rigid, 1.0, k_star))
+    order = np.lexsort((np.abs(lam), w_n))
+    return DampedModes(
+        eigenvalue=lam[order], frequency=freq[order], undamped_frequency=w_n[order] / (2 * np.pi),
+        damping_ratio=zeta[order], log_decrement=logdec[order], oscillating=osc[order], rigid=rigid[order],
+        shapes=psi[:, order], kinetic_fraction=kin[:, order], element_energy=energy[:, order],
+        element_names=list(names), element_kinds=list(kinds), element_stage=np.asarray(el_stage, dtype=int),
+        dof_names=list(dof_names), dof_stage=np.asarray(dof_stage, dtype=int))
+
+
+def support_damping_ratios(model: DynamicModel) -> list[dict]:
+    """Damping ratio of each body on its own supports, ``zeta = c / (2 sqrt(k m))``.
+
+    Translations use the body mass, tilts the diametral inertia. A value above 1 means the
+    support alone is overdamped: the support, not the mesh, sets the damping of the modes in
+    which that body moves. Support values in a case apply to each half of a herringbone gear
+    (docs/case-files.md), so a whole gear carries twice the value.
 
     Returns
     -------
     list of dict
-        ``stage``, ``harmonic``, ``frequency_Hz``, ``nearest_mode`` (1-based), ``nearest_mode_Hz``.
+        ``{"body", "direction" ("translation" or "tilt"), "damping_ratio"}`` per body and direction
+        with a non-zero stiffness.
     """
-    rows = []
-    for name, fm in mesh_frequencies.items():
-        for h in range(1, harmonics + 1):
-            j = modes.nearest(h * fm)
-            rows.append({"stage": name, "harmonic": h, "frequency_Hz": h * fm, "nearest_mode": j + 1,
-                         "nearest_mode_Hz": float(modes.frequency[j])})
-    return rows
+    out = []
+    for b in model.bodies:
+        for direction, k, c, m in (("translation", b.support_stiffness, b.support_damping, b.mass),
+                                   ("tilt", b.tilt_stiffness, b.tilt_damping, b.diametral_inertia)):
+            if k > 0 and m > 0:
+                out.append({"body": b.name, "direction": direction, "damping_ratio": float(c / (2 * np.sqrt(k * m)))})
+    return out
+
