@@ -40,7 +40,7 @@ __all__ = [
     "LinearisedModel",
     "SpeedResponse",
     "frequency_response",
-    "line_amplitude",
+    "harmonic_amplitude",
     "linearise",
     "parse_range",
     "speed_response",
@@ -462,7 +462,7 @@ def _check_positive(values, name: str, allow_zero: bool = False) -> np.ndarray:
     return arr
 
 
-def line_amplitude(signal, sample_rate: float, frequency: float, period: float | None = None) -> complex:
+def harmonic_amplitude(signal, sample_rate: float, frequency: float, period: float | None = None) -> complex:
     """Complex amplitude of one line ``x(t) ~ Re(a e^{i 2 pi f t})`` of a sampled signal.
 
     The DFT at exactly ``frequency`` over the longest whole number of ``period`` (default one

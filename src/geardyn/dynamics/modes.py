@@ -42,6 +42,7 @@ __all__ = [
     "Modes",
     "complex_modes",
     "damped_modal_analysis",
+    "damped_modes",
     "element_stiffness",
     "modal_analysis",
     "support_damping_ratios",
@@ -100,6 +101,9 @@ def modal_analysis(model: DynamicModel) -> Modes:
 #: supports (the paper's gear halves: c = 2 sqrt(k m) exactly) are defective double roots that the
 #: eigensolver splits by about sqrt(eps) |lambda| = 1.5e-8 |lambda|; 1e-6 keeps them real.
 IMAG_TOL = 1e-6
+#: Roots below ``ZERO_TOL`` times the largest ``|lambda|`` are zero roots (rigid motion): a
+#: defective double zero splits by ~sqrt(eps) = 1.5e-8 of the largest root.
+ZERO_TOL = 1e-6
 #: A root is the free rigid rotation (or its load-damped twin) when ``k*/m*`` is below
 #: ``RIGID_TOL`` times the largest ``|lambda|^2``: round-off of the free mode is ~eps |K|.
 RIGID_TOL = 1e-10
@@ -336,11 +340,48 @@ def complex_modes(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray):
     A[n:, :n] = -K / mass[:, None]
     A[n:, n:] = -C / mass[:, None]
     lam, V = scipy.linalg.eig(A, check_finite=False, overwrite_a=True)
-    real = np.abs(lam.imag) <= IMAG_TOL * np.maximum(np.abs(lam), 1e-300)
+    # near-zero roots (the free rigid motion is a defective double zero, split by round-off into
+    # a pair of order sqrt(eps) |lambda|_max, possibly complex) count as real
+    tiny = np.abs(lam) <= ZERO_TOL * np.abs(lam).max()
+    real = tiny | (np.abs(lam.imag) <= IMAG_TOL * np.abs(lam))
     keep = real | (lam.imag > 0)
     lam = np.where(real, lam.real, lam)[keep]
     psi = V[:n, keep]
     return lam, psi, ~real[keep]
+
+
+def damped_modes(mass, damping, stiffness, elements=None, dof_names=None, dof_stage=None) -> DampedModes:
+    """Damped modes of ``M q'' + C q' + K q = 0`` from its matrices (docs/theory.md §12).
+
+    Parameters
+    ----------
+    mass : ndarray, shape (n,)
+        Diagonal of ``M`` [kg, kg m^2].
+    damping, stiffness : ndarray, shape (n, n)
+        Symmetric ``C`` and ``K`` [SI].
+    elements : list of (name, kind, stage, K_e), optional
+        A split ``K = sum K_e`` for the strain-energy fractions; default one element
+        ``("stiffness", "support", 0, K)``.
+    dof_names : list of str, optional
+    dof_stage : ndarray of int, shape (n,), optional
+
+    Returns
+    -------
+    DampedModes
+    """
+    lam, psi, osc = complex_modes(mass, damping, stiffness)
+    M = np.asarray(mass, dtype=float)
+    n = M.size
+    K = np.asarray(stiffness, dtype=float)
+    elements = elements if elements is not None else [("stiffness", "support", 0, K)]
+    names, kinds, stages, mats = zip(*elements)
+    total = np.sum(mats, axis=0)
+    if total.shape != K.shape or not np.allclose(total, K, rtol=1e-12, atol=1e-12 * np.abs(K).max()):
+        raise GeardynError("elements: the element stiffness matrices must sum to the stiffness matrix")
+    return _assemble(lam, psi, osc, M, np.asarray(damping, dtype=float), K, list(mats), list(names),
+                     list(kinds), np.array(stages, dtype=int),
+                     list(dof_names) if dof_names is not None else [f"q{i}" for i in range(n)],
+                     np.zeros(n, dtype=int) if dof_stage is None else np.asarray(dof_stage, dtype=int))
 
 
 def damped_modal_analysis(model: DynamicModel) -> DampedModes:
@@ -357,13 +398,9 @@ def damped_modal_analysis(model: DynamicModel) -> DampedModes:
         fractions per DOF and modal strain-energy fractions per element (meshes per stage,
         supports, left-right couplings, shafts).
     """
-    M = model.mass
-    K = model.mean_stiffness_matrix()
-    C = model.damping_matrix()
-    lam, psi, osc = complex_modes(M, C, K)
     names, kinds, mats, el_stage = element_stiffness(model)
-    return _assemble(lam, psi, osc, M, C, K, mats, names, kinds, el_stage, list(model.dof_names),
-                     np.repeat(_body_stages(model), 6))
+    return damped_modes(model.mass, model.damping_matrix(), model.mean_stiffness_matrix(),
+                        list(zip(names, kinds, el_stage, mats)), model.dof_names, np.repeat(_body_stages(model), 6))
 
 
 def _assemble(lam, psi, osc, M, C, K, mats, names, kinds, el_stage, dof_names, dof_stage) -> DampedModes:
