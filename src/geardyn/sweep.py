@@ -52,6 +52,8 @@ __all__ = ["SweepSpec", "load_sweep", "open_sweep", "run_case", "run_sweep", "AX
 AXES = ("stage", "crack_percent", "pitting", "faulty_gear", "half", "input_speed_rpm", "input_torque_Nm",
         "noise_level", "sensor")
 STATUS_PENDING, STATUS_DONE, STATUS_FAILED = 0, 1, 2
+SCALARS = ("tvms_mean_N_per_m", "tvms_min_N_per_m", "tvms_reduction_max_percent", "mesh_force_max_N",
+           "mesh_force_min_N", "contact_loss_fraction")
 INDICATORS = ("rms", "peak_to_peak", "crest_factor", "kurtosis", "fm0", "fm4", "m6a", "m8a", "na4", "nb4", "er")
 
 
@@ -175,6 +177,14 @@ def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
     out["tvms_min_N_per_m"] = k.min
     out["tvms_reduction_max_percent"] = float(((k_h.total - k.total) / k_h.total).max() * 100)
     out["dte"] = result.stage_dte(stage.index)
+    # mesh force of the stage (all halves) and contact loss: a half is out of contact when its DTE
+    # is at or below the backlash (its force is zero then, with contact loss on)
+    meshes = result.stage_meshes(stage.index)
+    total = result.force[:, meshes].sum(axis=1)
+    b = np.array([result.model.meshes[i].backlash for i in meshes])
+    out["mesh_force_max_N"] = float(total.max())
+    out["mesh_force_min_N"] = float(total.min())
+    out["contact_loss_fraction"] = float(np.mean(np.any(result.delta[:, meshes] <= b, axis=1)))
     # sensor: y acceleration of the chosen body's left half (spectral second derivative), a simple
     # transfer path (gain and a 4th-order low-pass), measurement noise
     prefix = result.model.meshes[result.stage_meshes(stage.index)[0]].name.rsplit(".", 1)[0]
@@ -224,6 +234,10 @@ def _skeleton(spec: SweepSpec):
         "tvms_mean_N_per_m": (dims, np.full(shape, np.nan), {"units": "N/m"}),
         "tvms_min_N_per_m": (dims, np.full(shape, np.nan), {"units": "N/m"}),
         "tvms_reduction_max_percent": (dims, np.full(shape, np.nan), {"units": "%"}),
+        "mesh_force_max_N": (dims, np.full(shape, np.nan), {"units": "N"}),
+        "mesh_force_min_N": (dims, np.full(shape, np.nan), {"units": "N"}),
+        "contact_loss_fraction": (dims, np.full(shape, np.nan),
+                                  {"meaning": "share of samples with a half mesh out of contact"}),
     }
     for name in INDICATORS:
         data[name] = (dims, np.full(shape, np.nan))
@@ -275,7 +289,7 @@ def _write_case(group, spec: SweepSpec, pos: tuple, result: dict):
     failed = "error" in result
     group["wall_time_s"][pos] = result.get("wall_time_s", np.nan)
     group["error"][pos] = result.get("error", "")[:200]
-    for name in ("tvms_mean_N_per_m", "tvms_min_N_per_m", "tvms_reduction_max_percent") + INDICATORS:
+    for name in SCALARS + INDICATORS:
         group[name][pos] = np.nan if failed else result[name]
     for sig in spec.store.signals:
         row = np.full(n, np.nan, dtype="f4")
