@@ -247,7 +247,10 @@ def bench_sweep() -> dict:
     }
 
 
-BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics, "sweep": bench_sweep}
+from modal import bench_modal  # benchmarks/modal.py (issue 17)
+
+BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics, "sweep": bench_sweep,
+              "modal": bench_modal}
 
 
 def machine_line() -> str:

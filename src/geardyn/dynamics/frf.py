@@ -38,10 +38,13 @@ from geardyn.errors import GeardynError
 __all__ = [
     "FrequencyResponse",
     "LinearisedModel",
+    "NonlinearLines",
     "SpeedResponse",
     "frequency_response",
     "harmonic_amplitude",
+    "iso_dynamic_factors",
     "linearise",
+    "nonlinear_lines",
     "parse_range",
     "speed_response",
 ]
@@ -295,6 +298,9 @@ class SpeedResponse:
         ``H``.
     mesh_frequency_per_rpm : ndarray, shape (S,)
         ``f_m / n`` [Hz/rpm].
+    base_frequency_per_rpm : float
+        Common fundamental of every line over input speed [Hz/rpm]: the linear response is periodic
+        with ``1 / (n x base_frequency_per_rpm)``.
     resonance_speeds : list of dict
         ``{"stage", "harmonic", "mode", "frequency_Hz", "speed_rpm", "mesh_energy_fraction"}``: the
         speeds at which ``h f_m`` of a stage meets the damped frequency of a mode with at least
@@ -310,6 +316,7 @@ class SpeedResponse:
     mesh_line_force: np.ndarray
     harmonics: int
     mesh_frequency_per_rpm: np.ndarray
+    base_frequency_per_rpm: float = 0.0
     resonance_speeds: list = field(default_factory=list)
 
     def contact_loss(self) -> np.ndarray:
@@ -332,7 +339,7 @@ class SpeedResponse:
 
 
 def speed_response(model: DynamicModel | LinearisedModel, speeds_rpm, model_speed_rpm: float,
-                   harmonics: int = 5, modes=None, min_fraction: float = 0.2) -> SpeedResponse:
+                   harmonics: int = 5, modes=None, min_fraction: float = 0.15) -> SpeedResponse:
     """Steady response of the linearised train at each input speed, from one batched solve.
 
     The TVMS tables (functions of the pinion angle), the TE amplitudes and the damping do not
@@ -440,7 +447,107 @@ def speed_response(model: DynamicModel | LinearisedModel, speeds_rpm, model_spee
                                     "frequency_Hz": float(modes.frequency[r]), "speed_rpm": float(n_res),
                                     "mesh_energy_fraction": float(frac[r])})
     return SpeedResponse(speeds, stages, static, kv, mins, line_dte, line_force, harmonics,
-                         np.array([f_m0[s] / model_speed_rpm for s in stages]), res)
+                         np.array([f_m0[s] / model_speed_rpm for s in stages]),
+                         float(base) * f_m0[s0] / model_speed_rpm, res)
+
+
+@dataclass(frozen=True)
+class NonlinearLines:
+    """What a nonlinear speed sweep gives beside the FRF, per speed (docs/theory.md §12).
+
+    Attributes
+    ----------
+    speed_rpm : ndarray, shape (N,)
+    stage : int
+    dte_fm : ndarray, shape (N,)
+        Amplitude of the stage DTE line at ``f_m`` [m] (exact DFT over whole common periods).
+    dynamic_factor : ndarray, shape (N,)
+        Largest stage mesh force over the linear static force [-].
+    contact_loss_fraction : ndarray, shape (N,)
+        Share of the samples with a half mesh out of contact [-].
+    """
+
+    speed_rpm: np.ndarray
+    stage: int
+    dte_fm: np.ndarray
+    dynamic_factor: np.ndarray
+    contact_loss_fraction: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"speed_rpm": self.speed_rpm.tolist(), "stage": self.stage,
+                "dte_fm_amplitude_um": (self.dte_fm * 1e6).tolist(), "dynamic_factor": self.dynamic_factor.tolist(),
+                "contact_loss_fraction": self.contact_loss_fraction.tolist()}
+
+
+def nonlinear_lines(dataset, response: SpeedResponse, stage: int) -> NonlinearLines:
+    """Read a ``geardyn sweep`` dataset over ``input_speed_rpm`` (one healthy stage) beside ``response``.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        From :func:`geardyn.sweep.open_sweep`; its ``stage`` axis holds ``stage`` and its ``dte``
+        signal is stored; every other axis has one value.
+    response : SpeedResponse
+        The linear response of the same case (for ``f_m`` and the common period per rpm, and the
+        static force).
+    stage : int
+    """
+    import json
+
+    if stage not in response.stages:
+        raise FRFError(f"stage = {stage}: the response has stages {response.stages}")
+    if "dte" not in dataset:
+        raise FRFError("the sweep stored no 'dte' signal: add \"dte\" to [store] signals")
+    ds = dataset.sel(stage=stage).squeeze(drop=True)
+    if set(ds["dte"].dims) != {"input_speed_rpm", "time"}:
+        raise FRFError("the sweep must vary input_speed_rpm only (one value on every other axis)")
+    fs = json.loads(dataset.attrs["sweep_json"])["simulation"]["sample_rate_Hz"]
+    i = response.stages.index(stage)
+    speeds = np.asarray(ds["input_speed_rpm"].values, dtype=float)
+    dte = np.array([abs(harmonic_amplitude(ds["dte"].sel(input_speed_rpm=n).values, fs,
+                                           response.mesh_frequency_per_rpm[i] * n,
+                                           1 / (response.base_frequency_per_rpm * n))) for n in speeds])
+    kv = np.asarray(ds["mesh_force_max_N"].values, dtype=float) / response.static_force[i]
+    loss = np.asarray(ds["contact_loss_fraction"].values, dtype=float)
+    if not (np.all(np.isfinite(dte)) and np.all(np.isfinite(kv))):
+        raise FRFError("the sweep has failed or pending cases: see its 'status' and 'error' variables")
+    return NonlinearLines(speeds, stage, dte, kv, loss)
+
+
+def iso_dynamic_factors(train, speeds_rpm, pitch_deviation: float | None = None,
+                        profile_deviation: float | None = None) -> dict:
+    """ISO 6336-1:2019 method B ``K_v`` of every stage of ``train`` against the *input* speed.
+
+    Parameters
+    ----------
+    train : geardyn.Train
+    speeds_rpm : array_like
+        Input (stage-1 pinion) speeds [rpm].
+    pitch_deviation, profile_deviation : float, optional
+        ``f_pb,eff`` and ``f_falpha,eff`` [m]; default the case's first TE harmonic amplitude
+        (ASSUMED: the same error size that excites geardyn's model).
+
+    Returns
+    -------
+    dict
+        ``{stage number: (KvResult, input rpm per pinion rpm)}``; ``KvResult.speed_rpm`` is the
+        stage pinion's speed.
+    """
+    from geardyn.iso6336 import iso_dynamic_factor
+
+    speeds = _check_positive(speeds_rpm, "speeds_rpm")
+    te = train.dynamics_options().te_amplitudes
+    default = float(te[0]) if len(te) else 0.0
+    fpb = default if pitch_deviation is None else pitch_deviation
+    ffa = default if profile_deviation is None else profile_deviation
+    n_in = train.case.operating.input_speed_rpm
+    out = {}
+    for st in train.stages:
+        to_pinion = st.pinion_speed * 60 / (2 * np.pi) / n_in
+        res = iso_dynamic_factor(st.geometry, speeds * to_pinion, st.pinion_torque, fpb, ffa,
+                                 density_pinion=st.pinion_material.density, density_gear=st.gear_material.density)
+        out[st.index] = (res, 1 / to_pinion)
+    return out
 
 
 def _common_fundamental(freqs: list[Fraction]) -> Fraction:
