@@ -408,8 +408,8 @@ def _assemble(lam, psi, osc, M, C, K, mats, names, kinds, el_stage, dof_names, d
     big = psi[np.argmax(np.abs(psi), axis=0), np.arange(psi.shape[1])]
     psi = psi / big
     m_star = np.einsum("i,ir->r", M, np.abs(psi) ** 2)
-    c_star = np.einsum("ir,ij,jr->r", psi.conj(), C, psi).real
-    k_star = np.einsum("ir,ij,jr->r", psi.conj(), K, psi).real
+    c_star = np.sum(psi.conj() * (C @ psi), axis=0).real
+    k_star = np.sum(psi.conj() * (K @ psi), axis=0).real
     lam_max2 = np.max(np.abs(lam)) ** 2
     rigid = k_star / m_star <= RIGID_TOL * lam_max2
     w_n = np.sqrt(np.clip(np.where(osc, np.abs(lam) ** 2, k_star / m_star), 0, None))
@@ -421,7 +421,11 @@ def _assemble(lam, psi, osc, M, C, K, mats, names, kinds, el_stage, dof_names, d
     w_n = np.where(rigid, 0.0, w_n)
     freq = np.where(osc, lam.imag, 0.0) / (2 * np.pi)
     kin = M[:, None] * np.abs(psi) ** 2 / m_star
-    energy = np.array([np.einsum("ir,ij,jr->r", psi.conj(), Ke, psi).real for Ke in mats])
+    energy = np.empty((len(mats), psi.shape[1]))
+    for e, Ke in enumerate(mats):          # each element touches at most 12 DOFs: use its block
+        idx = np.nonzero(np.any(Ke != 0, axis=1))[0]
+        sub = psi[idx]
+        energy[e] = np.sum(sub.conj() * (Ke[np.ix_(idx, idx)] @ sub), axis=0).real
     energy = np.where(rigid, 0.0, energy / np.where(rigid, 1.0, k_star))
     order = np.lexsort((np.abs(lam), w_n))
     return DampedModes(
