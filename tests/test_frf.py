@@ -164,3 +164,23 @@ def test_bad_input_is_refused(paper_model):
     with pytest.raises(GeardynError, match="START:STOP:STEP"):
         parse_range("500:100:50")
     np.testing.assert_array_equal(parse_range("500:2000:500"), [500, 1000, 1500, 2000])
+
+
+def test_speed_sweep_example_runs(tmp_path):
+    # examples/speed_sweep.py on its smallest settings (two speeds, 20 ms each, no Dask): it writes
+    # its figure and JSON, and the linear and nonlinear f_m lines agree at the low speed (no contact
+    # loss there: 5 %, the bound) while the high one, on the resonance, loses contact.
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "speed_sweep.py"
+    spec = importlib.util.spec_from_file_location("speed_sweep_example", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--speeds", "1200,10000", "--duration", "0.02", "--transient", "0.03", "--serial",
+                        "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "speed-sweep.png").stat().st_size > 10000
+    rows = json.loads((tmp_path / "speed-sweep.json").read_text())["rows"]
+    assert rows[0]["contact_loss_fraction"] == 0 and abs(rows[0]["difference_percent"]) < 5
+    assert rows[1]["linear_predicts_contact_loss"] and rows[1]["contact_loss_fraction"] > 0

@@ -414,16 +414,25 @@ def speed_response(model: DynamicModel | LinearisedModel, speeds_rpm, model_spee
     if P > MAX_SAMPLES:
         raise FRFError(f"harmonics = {harmonics}: the lines' common period needs {P} samples (more than "
                        f"{MAX_SAMPLES}); the stages' mesh frequencies are too far from commensurate")
-    phase = np.exp(2j * np.pi * np.outer(mult, np.arange(P)) / P)                   # (L, P)
-    F_t = np.real(np.einsum("nlm,lp->nmp", force, phase))                           # (N, meshes, P)
-    F_tot = F_t + lin.static_force[None, :, None]
-    static = np.array([lin.static_force[lin.stage == s].sum() for s in stages])
-    kv = np.stack([F_tot[:, lin.stage == s].sum(axis=1).max(axis=1) / static[i] for i, s in enumerate(stages)], 1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = F_tot / np.where(lin.static_force == 0, np.nan, lin.static_force)[None, :, None]
-    if not np.all(np.isfinite(ratio)):
+    if np.any(lin.static_force == 0):
         raise FRFError("a mesh carries no static force: the dynamic factor is undefined (check the torque)")
-    mins = np.stack([ratio[:, lin.stage == s].min(axis=(1, 2)) for s in stages], 1)
+    # Rebuild each mesh force over one common period by an inverse real FFT of its line spectrum
+    # (x_k = Re sum_l F_l exp(2 pi i mult_l k / P)), a chunk of speeds at a time to bound memory.
+    static = np.array([lin.static_force[lin.stage == s].sum() for s in stages])
+    kv = np.empty((speeds.size, len(stages)))
+    mins = np.empty_like(kv)
+    chunk = max(1, int(4e6 // (n_m * P)))
+    for c0 in range(0, speeds.size, chunk):
+        sl = slice(c0, min(c0 + chunk, speeds.size))
+        spec = np.zeros((sl.stop - sl.start, n_m, P // 2 + 1), complex)
+        for li in range(L):
+            spec[:, :, mult[li]] += force[sl, li, :] * (P / 2)
+        F_tot = np.fft.irfft(spec, n=P, axis=2) + lin.static_force[None, :, None]   # (chunk, meshes, P)
+        ratio = F_tot / lin.static_force[None, :, None]
+        for i, s in enumerate(stages):
+            sel = lin.stage == s
+            kv[sl, i] = F_tot[:, sel].sum(axis=1).max(axis=1) / static[i]
+            mins[sl, i] = ratio[:, sel].min(axis=(1, 2))
     line_dte = np.zeros((speeds.size, len(stages), harmonics), complex)
     line_force = np.zeros_like(line_dte)
     for i, s in enumerate(stages):
