@@ -71,7 +71,7 @@ def bench_modal() -> dict:
     tmp = Path(tempfile.mkdtemp())
     try:
         t0 = time.perf_counter()
-        rep = run_sweep(spec, tmp / "speeds.zarr", workers=2, progress=False)
+        rep = run_sweep(spec, tmp / "speeds.zarr", workers=2)
         t_sweep = time.perf_counter() - t0
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -126,7 +126,7 @@ def test_nonlinear_sweep_against_the_frf(tmp_path, paper):
     spec = SweepSpec.model_validate({
         "case": str(case), "simulation": {"duration_s": 0.05, "transient_s": 0.05, "sample_rate_Hz": 50000},
         "axes": {"stage": [1], "input_speed_rpm": speeds}, "store": {"signals": ["dte"]}})
-    report = run_sweep(spec, tmp_path / "speeds.zarr", serial=True, progress=False)
+    report = run_sweep(spec, tmp_path / "speeds.zarr", serial=True)
     assert report.done == len(speeds)
     ds = open_sweep(tmp_path / "speeds.zarr")
     lin = speed_response(Train.from_case(str(case)).dynamic_model(), speeds, 1800.0)
@@ -167,7 +167,7 @@ def test_bad_input_is_refused(paper_model):
 
 
 def test_speed_sweep_example_runs(tmp_path):
-    # examples/speed_sweep.py on its smallest settings (two speeds, 20 ms each, no Dask): it writes
+    # examples/speed_sweep.py on its smallest settings (two speeds, 25 ms each, no Dask): it writes
     # its figure and JSON, and the linear and nonlinear f_m lines agree at the low speed (no contact
     # loss there: 5 %, the bound) while the high one, on the resonance, loses contact.
     import importlib.util
@@ -178,7 +178,7 @@ def test_speed_sweep_example_runs(tmp_path):
     spec = importlib.util.spec_from_file_location("speed_sweep_example", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main(["--speeds", "1200,10000", "--duration", "0.02", "--transient", "0.03", "--serial",
+    assert module.main(["--speeds", "1200,10000", "--duration", "0.025", "--transient", "0.03", "--serial",
                         "--out", str(tmp_path)]) == 0
     assert (tmp_path / "speed-sweep.png").stat().st_size > 10000
     rows = json.loads((tmp_path / "speed-sweep.json").read_text())["rows"]

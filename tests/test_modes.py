@@ -159,7 +159,7 @@ def test_torsional_spur_mode_closed_form(tmp_path):
     damped = damped_modal_analysis(dataclasses.replace(model, load_damping=np.zeros(model.n_dof)))
     j = damped.mesh_mode(1)
     assert damped.undamped_frequency[j] == pytest.approx(closed, rel=5e-5)
-    assert damped.damping_ratio[j] == pytest.approx(model.info["options"].mesh_damping_ratio, rel=1e-4)
+    assert damped.damping_ratio[j] == pytest.approx(model.options.mesh_damping_ratio, rel=1e-4)
     assert damped.energy_fraction("mesh", 1)[j] == pytest.approx(1.0, abs=1e-4)   # supports hold ~k_m/k_s
 
 

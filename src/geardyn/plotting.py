@@ -15,6 +15,8 @@ __all__ = [
     "new_figure",
     "plot_analysis",
     "plot_campbell",
+    "plot_damped_modes",
+    "plot_dynamic_factor",
     "plot_dte_responses",
     "plot_fault_ladder_stiffness",
     "plot_severity",
@@ -22,6 +24,7 @@ __all__ = [
     "plot_mesh_stiffness",
     "plot_revolution_stiffness",
     "plot_simulation",
+    "plot_speed_sweep",
     "plot_stage_stiffness",
 ]
 
@@ -347,4 +350,129 @@ def plot_severity(rows: list[dict], levels: list[str]):
     ax.set_ylabel(f"max |DTE - mean| [{UM}]")
     ax.set_title("Response against severity (Table 8 analog)")
     ax.legend(fontsize="x-small")
+    return fig
+
+
+# --- modal and speed analysis (issue 17, docs/theory.md §12) ------------------------------------
+def plot_dynamic_factor(response, iso=None, stages=None):
+    """Dynamic factor against input speed, one panel per stage, with the ISO 6336-1 K_v curve.
+
+    Parameters
+    ----------
+    response : geardyn.dynamics.frf.SpeedResponse
+    iso : dict, optional
+        ``{stage: (KvResult, input rpm per pinion rpm)}`` from
+        :func:`geardyn.dynamics.frf.iso_dynamic_factors`.
+    stages : list of int, optional
+        Default every stage of ``response``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Linear dynamic factor (peak over static mesh force), its resonance speeds (dotted, with
+        the harmonic and the mode), the speeds where the linear mesh force turns negative (shaded:
+        contact loss expected) and ISO's K_v with its n_E1.
+    """
+    stages = stages or response.stages
+    fig, axes = new_figure(len(stages), 1, figsize=(8, 3.3 * len(stages)))
+    n = response.speed_rpm
+    for ax, s in zip(axes[:, 0], stages):
+        i = response.stages.index(s)
+        ax.plot(n, response.dynamic_factor[:, i], color="C0", lw=1.2, label="geardyn, linearised (HB)")
+        loss = response.contact_loss()[:, i]
+        if loss.any():
+            ax.fill_between(n, 0, 1, where=loss, transform=ax.get_xaxis_transform(), color="C3", alpha=0.12,
+                            label="linear mesh force < 0 (contact loss)")
+        for r in response.resonance_speeds:
+            if r["stage"] == s:
+                ax.axvline(r["speed_rpm"], color="0.5", ls=":", lw=0.8)
+                ax.annotate(f"{r['harmonic']}f$_m$ = mode {r['mode']}", (r["speed_rpm"], 1.0),
+                            xycoords=("data", "axes fraction"), rotation=90, va="top", ha="right",
+                            fontsize="x-small", color="0.4")
+        if iso and s in iso:
+            kv, factor = iso[s]
+            ax.plot(kv.speed_rpm * factor, kv.K_v, color="C1", lw=1.0, ls="--", label="ISO 6336-1 method B K$_v$")
+            n_e1 = kv.resonance_speed_rpm * factor
+            if n.min() <= n_e1 <= n.max():
+                ax.axvline(n_e1, color="C1", lw=0.8, ls="-.", label=f"ISO n$_{{E1}}$ ({n_e1:.0f} rpm input)")
+        ax.set_xlabel("input speed [rpm]")
+        ax.set_ylabel("dynamic factor [-]")
+        ax.set_title(f"stage {s}: peak over static mesh force", fontsize="small")
+        ax.legend(fontsize="x-small", loc="best")
+    return fig
+
+
+def plot_speed_sweep(response, nonlinear, iso=None):
+    """Nonlinear speed sweep beside the linear response of one stage (report figure).
+
+    Parameters
+    ----------
+    response : geardyn.dynamics.frf.SpeedResponse
+    nonlinear : geardyn.dynamics.frf.NonlinearLines
+    iso : dict, optional
+        As for :func:`plot_dynamic_factor`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Left: the f_m line of the stage DTE (linear curve, nonlinear markers; red where the
+        nonlinear run lost contact). Right: the dynamic factor, linear, nonlinear and ISO.
+    """
+    s = nonlinear.stage
+    i = response.stages.index(s)
+    lost = nonlinear.contact_loss_fraction > 0
+    fig, axes = new_figure(1, 2, figsize=(11, 3.8))
+    a1, a2 = axes[0]
+    a1.plot(response.speed_rpm, np.abs(response.mesh_line_dte[:, i, 0]) * 1e6, color="C0", lw=1.2,
+            label="linearised (harmonic balance)")
+    a1.plot(nonlinear.speed_rpm[~lost], nonlinear.dte_fm[~lost] * 1e6, "o", color="k", ms=4,
+            label="nonlinear, in contact")
+    a1.plot(nonlinear.speed_rpm[lost], nonlinear.dte_fm[lost] * 1e6, "s", color="C3", ms=4,
+            label="nonlinear, contact loss")
+    a1.set_xlabel("input speed [rpm]")
+    a1.set_ylabel(f"DTE at f$_m$ [{UM}]")
+    a1.set_title(f"stage {s}: DTE line at the mesh frequency", fontsize="small")
+    a1.legend(fontsize="x-small")
+    a2.plot(response.speed_rpm, response.dynamic_factor[:, i], color="C0", lw=1.2, label="linearised")
+    a2.plot(nonlinear.speed_rpm[~lost], nonlinear.dynamic_factor[~lost], "o", color="k", ms=4, label="nonlinear")
+    a2.plot(nonlinear.speed_rpm[lost], nonlinear.dynamic_factor[lost], "s", color="C3", ms=4,
+            label="nonlinear, contact loss")
+    if iso and s in iso:
+        kv, factor = iso[s]
+        a2.plot(kv.speed_rpm * factor, kv.K_v, color="C1", ls="--", lw=1.0, label="ISO 6336-1 K$_v$ (method B)")
+    for r in response.resonance_speeds:
+        if r["stage"] == s:
+            for ax in (a1, a2):
+                ax.axvline(r["speed_rpm"], color="0.6", ls=":", lw=0.7)
+    a2.set_xlabel("input speed [rpm]")
+    a2.set_ylabel("dynamic factor [-]")
+    a2.set_title(f"stage {s}: peak over static mesh force (dotted: h f$_m$ = mesh mode)", fontsize="small")
+    a2.legend(fontsize="x-small")
+    return fig
+
+
+def plot_damped_modes(modes, f_max: float | None = None):
+    """Damped modes: damping ratio against frequency, coloured by the stage-1/2 mesh energy share.
+
+    Parameters
+    ----------
+    modes : geardyn.dynamics.modes.DampedModes
+    f_max : float, optional
+        Upper frequency [Hz].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    sel = ~modes.rigid & (modes.undamped_frequency <= (f_max or np.inf))
+    fig, axes = new_figure(figsize=(7, 4))
+    ax = axes[0, 0]
+    mesh = modes.energy_fraction("mesh")
+    sc = ax.scatter(modes.undamped_frequency[sel], modes.damping_ratio[sel], c=mesh[sel], cmap="viridis",
+                    vmin=0, vmax=1, s=18)
+    fig.colorbar(sc, ax=ax, label="mesh strain-energy fraction")
+    ax.axhline(1.0, color="0.5", lw=0.7, ls="--")
+    ax.set_xlabel("undamped frequency [Hz]")
+    ax.set_ylabel("damping ratio [-]")
+    ax.set_title("damped modes (above the dashed line: non-oscillating)", fontsize="small")
     return fig

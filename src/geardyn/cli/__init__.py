@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 import warnings
 
-from geardyn.cli import analyze, faults, fe_check, modes, reproduce, simulate, stiffness, sweep
+from geardyn.cli import analyze, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
 from geardyn.cli._common import EXIT_USAGE, Parser
 from geardyn.errors import GeardynError
 
@@ -36,9 +36,11 @@ FLAGS = {
     "hertz": "--hertz",
     "resume": "--resume",
     "method": "--integrator",
+    "speeds_rpm": "--speeds",
+    "harmonics": "--harmonics",
 }
 
-COMMANDS = (stiffness, faults, simulate, modes, analyze, fe_check, reproduce, sweep)
+COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep)
 
 
 def build_parser() -> Parser:

@@ -1,43 +1,149 @@
-"""``geardyn modes``: natural frequencies of the mean-stiffness system and a Campbell plot."""
+"""``geardyn modes CASE``: damped modes (default) or undamped ones of the mean-stiffness system."""
 
 from __future__ import annotations
 
+import warnings
+
 from geardyn.cli._common import positive_int, print_json, write_figure
+from geardyn.errors import GeardynWarning
+
+HARMONICS = 5
+#: Supports with a damping ratio at or above this are reported (critical damping, to round-off).
+CRITICAL = 1.0
 
 
-def add_parser(sub) -> None:
-    pm = sub.add_parser("modes", help="natural frequencies of the mean-stiffness system")
+def add_parser(subparsers) -> None:
+    pm = subparsers.add_parser("modes", help="damped modes of the mean-stiffness system (or --undamped)")
     pm.add_argument("case", help="case file (TOML) or built-in case name")
     pm.add_argument("--count", type=positive_int, default=20, help="modes to print (20)")
+    pm.add_argument("--undamped", action="store_true", help="undamped modes only (eigh of K and M)")
     pm.add_argument("--json", action="store_true", help="print JSON")
     pm.add_argument("--plot", metavar="FILE.png", help="Campbell-style plot against input speed")
     pm.set_defaults(func=run)
 
 
+def body_table(train, model) -> list[dict]:
+    """Per gear: the mass and polar inertia used against its blank's, and its per-half supports."""
+    from geardyn.dynamics.model import half_inertia
+
+    rows = []
+    for st in train.stages:
+        geo = st.geometry
+        width = geo.half_face_width + (geo.relief_groove_width / 2 if geo.halves == 2 else 0.0)
+        for member, mat in (("pinion", st.pinion_material), ("gear", st.gear_material)):
+            gear = getattr(geo, member)
+            m_b, j_b, _ = half_inertia(mat, gear.pitch_radius, gear.bore_radius, width)
+            bodies = [b for b in model.bodies if b.name.startswith(f"{st.name}.{member}")]
+            m = sum(b.mass for b in bodies)
+            j = sum(b.polar_inertia for b in bodies)
+            rows.append({"gear": f"{st.name}.{member}", "halves": len(bodies), "mass_kg": m,
+                         "blank_mass_kg": m_b * geo.halves, "polar_inertia_kg_m2": j,
+                         "blank_polar_inertia_kg_m2": j_b * geo.halves,
+                         "support_stiffness_per_half_N_per_m": bodies[0].support_stiffness,
+                         "support_damping_per_half_Ns_per_m": bodies[0].support_damping})
+    return rows
+
+
 def run(args) -> int:
-    from geardyn.dynamics.modes import mesh_harmonic_modes, modal_analysis
+    from geardyn.dynamics.modes import (
+        damped_modal_analysis,
+        modal_analysis,
+        support_damping_ratios,
+    )
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
     model = train.dynamic_model()
-    modes = modal_analysis(model)
-    rows = [{"mode": i + 1, "frequency_Hz": float(f), "rigid": bool(modes.rigid[i]),
-             "dominant_dofs": [{"dof": d, "kinetic_energy_fraction": x} for d, x in modes.dominant(i)]}
-            for i, f in enumerate(modes.frequency)]
-    harmonics = mesh_harmonic_modes(modes, {st.name: st.mesh_frequency for st in train.stages})
+    if args.undamped:
+        return _run_undamped(args, train, model, modal_analysis(model))
+    modes = damped_modal_analysis(model)
+    supports = support_damping_ratios(model)
+    over = [s for s in supports if s["damping_ratio"] >= CRITICAL * (1 - 1e-9)]
+    groups: dict = {}                    # one warning per gear and direction (its halves are alike)
+    for s in over:
+        gear = s["body"].removesuffix(".L").removesuffix(".R")
+        groups.setdefault((gear, s["direction"]), []).append(s)
+    for (gear, direction), items in groups.items():
+        zetas = sorted({round(x["damping_ratio"], 2) for x in items})
+        each = " (each half)" if len(items) > 1 else ""
+        warnings.warn(f"{gear}{each}: its {direction} support alone is at or above critical damping (zeta = "
+                      f"{', '.join(f'{z:.2f}' for z in zetas)}); the supports, not the mesh damping, set the "
+                      "damping of the modes it moves in", GeardynWarning, stacklevel=1)
+    rows = [modes.mode_dict(i) for i in range(len(modes))]
+    harmonics = []
+    for st in train.stages:
+        for h in range(1, HARMONICS + 1):
+            fh = h * st.mesh_frequency
+            j = modes.nearest_mesh_mode(fh, st.index)
+            harmonics.append({
+                "stage": st.name, "harmonic": h, "frequency_Hz": fh, "nearest_mode": j + 1,
+                "nearest_mode_Hz": float(modes.frequency[j]), "damping_ratio": float(modes.damping_ratio[j]),
+                "mesh_energy_fraction": float(modes.energy_fraction("mesh", st.index)[j]),
+                "picked_by": f"largest {st.name} mesh strain-energy fraction x modal amplification at the harmonic"})
+    bodies = body_table(train, model)
+    if args.plot:
+        from geardyn.plotting import plot_campbell
+
+        write_figure(plot_campbell(train, modal_analysis(model)), args.plot)
+    if args.json:
+        print_json({"damped": True, "modes": rows, "mesh_harmonics": harmonics, "bodies": bodies,
+                    "supports": supports, "elements": modes.to_dict()["elements"]})
+        return 0
+    stages = modes.stages
+    title = f"{train.title}: " if train.title else ""
+    print(f"{title}{model.n_dof} DOF, damped modes of the mean-stiffness system (state space)")
+    head = " ".join(f"{'mesh' + str(s):>6}" for s in stages)
+    print(f"  {'mode':>4} {'f_d [Hz]':>9} {'f_n [Hz]':>9} {'zeta':>6} {'log dec':>7} {head} {'supp.':>6} stage  dominant DOFs")
+    shown = 0
+    for r, i in zip(rows, range(len(modes))):
+        if modes.rigid[i]:
+            continue
+        if shown >= args.count:
+            break
+        shown += 1
+        mesh = " ".join(f"{r['mesh_energy_fraction'][f'stage{s}']:6.0%}" for s in stages)
+        ld = f"{r['log_decrement']:7.2f}" if r["log_decrement"] is not None else f"{'-':>7}"
+        dom = ", ".join(f"{d['dof']} {d['kinetic_energy_fraction']:.0%}" for d in r["dominant_dofs"][:2])
+        print(f"  {r['mode']:4d} {r['frequency_Hz']:9.1f} {r['undamped_frequency_Hz']:9.1f} {r['damping_ratio']:6.3f} "
+              f"{ld} {mesh} {r['support_energy_fraction']:6.0%} {r['dominant_stage']:5d}  {dom}")
+    n_rigid = int(modes.rigid.sum())
+    print(f"  ({n_rigid} rigid-rotation roots not shown; f_d = 0: a non-oscillating root, zeta from its "
+          "quadratic; mesh/supp.: strain-energy fractions)")
+    print("Mesh harmonics and the mode behind each (largest mesh energy fraction x amplification):")
+    for h in harmonics:
+        print(f"  {h['stage']} {h['harmonic']} x f_m = {h['frequency_Hz']:8.1f} Hz -> mode {h['nearest_mode']} "
+              f"({h['nearest_mode_Hz']:.1f} Hz, zeta {h['damping_ratio']:.2f}, "
+              f"{h['mesh_energy_fraction']:.0%} of its energy in the mesh)")
+    print("Gears (supports apply to each half; masses against the blank):")
+    for b in bodies:
+        ratio = b["polar_inertia_kg_m2"] / b["blank_polar_inertia_kg_m2"]
+        print(f"  {b['gear']:14s} mass {b['mass_kg']:.3g} kg (blank {b['blank_mass_kg']:.3g} kg), J {ratio:.2g} x the "
+              f"blank's; {'2 halves' if b['halves'] == 2 else '1 body'} on {b['support_stiffness_per_half_N_per_m']:.3g} N/m, "
+              f"{b['support_damping_per_half_Ns_per_m']:.3g} N s/m each")
+    return 0
+
+
+def _run_undamped(args, train, model, modes) -> int:
+    from geardyn.dynamics.modes import mesh_harmonic_modes
+
+    rows = []
+    for i, f in enumerate(modes.frequency):
+        rows.append({"mode": i + 1, "frequency_Hz": float(f), "rigid": bool(modes.rigid[i]),
+                     "dominant_dofs": [{"dof": d, "kinetic_energy_fraction": x} for d, x in modes.dominant(i)]})
+    harmonics = mesh_harmonic_modes(modes, {st.name: st.mesh_frequency for st in train.stages}, HARMONICS)
     if args.plot:
         from geardyn.plotting import plot_campbell
 
         write_figure(plot_campbell(train, modes), args.plot)
     if args.json:
-        print_json({"modes": rows, "mesh_harmonics": harmonics})
+        print_json({"damped": False, "modes": rows, "mesh_harmonics": harmonics})
         return 0
     title = f"{train.title}: " if train.title else ""
-    print(f"{title}{model.n_dof} DOF, mean-stiffness modes")
+    print(f"{title}{model.n_dof} DOF, mean-stiffness modes (undamped)")
     for r in rows[:args.count]:
         dom = ", ".join(f"{d['dof']} {d['kinetic_energy_fraction']:.0%}" for d in r["dominant_dofs"])
         print(f"  {r['mode']:3d} {r['frequency_Hz']:10.1f} Hz  {'(rigid rotation)' if r['rigid'] else dom}")
-    print("Mesh harmonics and the nearest mode:")
+    print("Mesh harmonics and the nearest mode in frequency (undamped; see `geardyn modes` without --undamped):")
     for h in harmonics:
         print(f"  {h['stage']} {h['harmonic']} x f_m = {h['frequency_Hz']:8.1f} Hz -> mode {h['nearest_mode']} "
               f"({h['nearest_mode_Hz']:.1f} Hz)")

@@ -32,7 +32,7 @@ from math import gcd, lcm
 
 import numpy as np
 
-from geardyn.dynamics.assembly import DynamicModel
+from geardyn.dynamics.model import DynamicModel
 from geardyn.errors import GeardynError
 
 __all__ = [
@@ -549,7 +549,7 @@ def iso_dynamic_factors(train, speeds_rpm, pitch_deviation: float | None = None,
     default = float(te[0]) if len(te) else 0.0
     fpb = default if pitch_deviation is None else pitch_deviation
     ffa = default if profile_deviation is None else profile_deviation
-    n_in = train.case.operating.input_speed_rpm
+    n_in = train.input_speed * 60 / (2 * np.pi)
     out = {}
     for st in train.stages:
         to_pinion = st.pinion_speed * 60 / (2 * np.pi) / n_in

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from geardyn.dynamics.assembly import DynamicModel
+from geardyn.dynamics.model import DynamicModel
 from geardyn.errors import GeardynError
 
 __all__ = [
@@ -44,6 +44,7 @@ __all__ = [
     "damped_modal_analysis",
     "damped_modes",
     "element_stiffness",
+    "mesh_harmonic_modes",
     "modal_analysis",
     "support_damping_ratios",
 ]
@@ -94,6 +95,32 @@ def modal_analysis(model: DynamicModel) -> Modes:
     ke = model.mass[:, None] * phi**2
     frac = ke / ke.sum(axis=0, keepdims=True)
     return Modes(freq, phi, frac, list(model.dof_names), freq < max(1e-3, 1e-6 * freq.max()))
+
+
+def mesh_harmonic_modes(modes: Modes, mesh_frequencies: dict[str, float], harmonics: int = 5) -> list[dict]:
+    """The elastic mode nearest to each of the first ``harmonics`` harmonics of each stage's mesh frequency.
+
+    Nearest in frequency only (the undamped view); :meth:`DampedModes.nearest_mesh_mode` picks by the
+    stage's mesh strain energy instead.
+
+    Parameters
+    ----------
+    modes : Modes
+    mesh_frequencies : dict
+        Stage name -> mesh frequency [Hz].
+
+    Returns
+    -------
+    list of dict
+        ``stage``, ``harmonic``, ``frequency_Hz``, ``nearest_mode`` (1-based), ``nearest_mode_Hz``.
+    """
+    rows = []
+    for name, fm in mesh_frequencies.items():
+        for h in range(1, harmonics + 1):
+            j = modes.nearest(h * fm)
+            rows.append({"stage": name, "harmonic": h, "frequency_Hz": h * fm, "nearest_mode": j + 1,
+                         "nearest_mode_Hz": float(modes.frequency[j])})
+    return rows
 
 
 # --- damped modes -------------------------------------------------------------------------------

@@ -1,0 +1,103 @@
+"""``geardyn frf CASE``: linearised response and dynamic factor against input speed (docs/theory.md §12)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geardyn.cli._common import positive_int, print_json, stage_of, write_figure
+from geardyn.errors import GeardynError
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("frf", help="linearised frequency response and dynamic factor against speed")
+    p.add_argument("case", help="case file (TOML) or built-in case name")
+    p.add_argument("--stage", type=positive_int, help="stage number (1-based); default all")
+    p.add_argument("--speeds", default="500:12000:500", metavar="START:STOP:STEP",
+                   help="input speeds [rpm], START:STOP:STEP or a comma list (500:12000:500)")
+    p.add_argument("--harmonics", type=positive_int, default=5, help="mesh harmonics of TE and TVMS (5)")
+    p.add_argument("--fpb-um", type=float, help="ISO f_pb,eff [um] (default: the case's TE amplitude)")
+    p.add_argument("--ffa-um", type=float, help="ISO f_falpha,eff [um] (default: the case's TE amplitude)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--plot", metavar="FILE.png", help="dynamic factor against speed with the ISO curve")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from geardyn.dynamics.frf import iso_dynamic_factors, parse_range, speed_response
+    from geardyn.dynamics.modes import damped_modal_analysis
+    from geardyn.train import Train
+
+    train = Train.from_case(args.case)
+    stages = [s.index for s in train.stages] if args.stage is None else [stage_of(train, args.stage).index]
+    speeds = parse_range(args.speeds)
+    if speeds.size == 0 or not np.all(speeds > 0):
+        raise GeardynError(f"--speeds {args.speeds}: every speed must be > 0 rpm")
+    for name, v in (("--fpb-um", args.fpb_um), ("--ffa-um", args.ffa_um)):
+        if v is not None and not v >= 0:
+            raise GeardynError(f"{name} {v:g}: a deviation >= 0 um")
+    model = train.dynamic_model()
+    modes = damped_modal_analysis(model)
+    n0 = train.input_speed * 60 / (2 * np.pi)
+    resp = speed_response(model, speeds, n0, harmonics=args.harmonics, modes=modes)
+    iso = iso_dynamic_factors(train, speeds, None if args.fpb_um is None else args.fpb_um * 1e-6,
+                              None if args.ffa_um is None else args.ffa_um * 1e-6)
+    out = {"case": train.title, "model_speed_rpm": n0, "harmonics": args.harmonics,
+           "speed_rpm": speeds.tolist(), "stages": []}
+    for s in stages:
+        i = resp.stages.index(s)
+        kv, factor = iso[s]
+        j = modes.mesh_mode(s)
+        st = train.stage(s)
+        n_mode = modes.frequency[j] / st.mesh_frequency * n0             # input speed at f_m = f_d
+        peak = int(np.argmax(resp.dynamic_factor[:, i]))
+        out["stages"].append({
+            "stage": s, "name": st.name, "static_mesh_force_N": float(resp.static_force[i]),
+            "dynamic_factor": resp.dynamic_factor[:, i].tolist(),
+            "contact_loss_predicted": resp.contact_loss()[:, i].tolist(),
+            "dte_fm_amplitude_um": (np.abs(resp.mesh_line_dte[:, i, 0]) * 1e6).tolist(),
+            "peak_dynamic_factor": float(resp.dynamic_factor[peak, i]), "peak_speed_rpm": float(speeds[peak]),
+            "mesh_mode": {"mode": j + 1, "frequency_Hz": float(modes.frequency[j]),
+                          "damping_ratio": float(modes.damping_ratio[j]),
+                          "mesh_energy_fraction": float(modes.energy_fraction("mesh", s)[j]),
+                          "input_speed_rpm_at_fm": float(n_mode)},
+            "iso": {"K_v": kv.K_v.tolist(), "n_E1_pinion_rpm": kv.resonance_speed_rpm,
+                    "n_E1_input_rpm": kv.resonance_speed_rpm * factor,
+                    "resonance_mesh_frequency_Hz": kv.resonance_mesh_frequency_Hz,
+                    "ratio_to_damped_mesh_mode": kv.resonance_mesh_frequency_Hz / float(modes.frequency[j]),
+                    "c_gamma_alpha_N_per_mm_um": kv.c_gamma_alpha_N_per_m2 / 1e9,
+                    "reduced_mass_kg_per_mm": kv.reduced_mass_kg_per_m / 1e3,
+                    "load_per_width_N_per_mm": kv.load_per_width_N_per_m / 1e3,
+                    "total_contact_ratio": kv.total_contact_ratio},
+        })
+    out["resonance_speeds"] = [r for r in resp.resonance_speeds if r["stage"] in stages]
+    if args.plot:
+        from geardyn.plotting import plot_dynamic_factor
+
+        write_figure(plot_dynamic_factor(resp, iso, stages), args.plot)
+    if args.json:
+        print_json(out)
+        return 0
+    title = f"{train.title}: " if train.title else ""
+    print(f"{title}linearised response (first-order harmonic balance, {args.harmonics} harmonics "
+          f"of TE and TVMS), dynamic factor = peak / static mesh force")
+    for block in out["stages"]:
+        mm, iso_b = block["mesh_mode"], block["iso"]
+        print(f"{block['name']}: static mesh force {block['static_mesh_force_N']:.0f} N; damped mesh mode "
+              f"{mm['mode']} at {mm['frequency_Hz']:.1f} Hz (zeta {mm['damping_ratio']:.2f}, "
+              f"{mm['mesh_energy_fraction']:.0%} mesh energy), f_m on it at {mm['input_speed_rpm_at_fm']:.0f} rpm")
+        print(f"  ISO 6336-1 method B: n_E1 {iso_b['n_E1_pinion_rpm']:.0f} rpm of the pinion "
+              f"({iso_b['n_E1_input_rpm']:.0f} rpm input, mesh {iso_b['resonance_mesh_frequency_Hz']:.0f} Hz) = "
+              f"{iso_b['ratio_to_damped_mesh_mode']:.2f} x geardyn's damped mesh mode")
+        print(f"  {'rpm':>7} {'f_m [Hz]':>9} {'factor':>7} {'ISO K_v':>8} {'DTE f_m [um]':>13}")
+        i = resp.stages.index(block["stage"])
+        for k, n in enumerate(speeds):
+            flag = "  contact loss (linear force < 0)" if block["contact_loss_predicted"][k] else ""
+            print(f"  {n:7.0f} {resp.mesh_frequency_per_rpm[i] * n:9.1f} {block['dynamic_factor'][k]:7.3f} "
+                  f"{block['iso']['K_v'][k]:8.3f} {block['dte_fm_amplitude_um'][k]:13.3f}{flag}")
+        print(f"  peak {block['peak_dynamic_factor']:.3f} at {block['peak_speed_rpm']:.0f} rpm")
+    if out["resonance_speeds"]:
+        print("Resonance speeds (h x f_m = damped frequency of a mode with >= 15 % of its energy in that mesh):")
+        for r in out["resonance_speeds"]:
+            print(f"  stage{r['stage']} {r['harmonic']} x f_m = mode {r['mode']} ({r['frequency_Hz']:.0f} Hz, "
+                  f"{r['mesh_energy_fraction']:.0%}) at {r['speed_rpm']:.0f} rpm")
+    return 0
