@@ -1,4 +1,4 @@
-"""The assembled train (geardyn.dynamics.model, .build): closed-form modes, symmetry, options, fault periods."""
+"""The assembled train (geardyn.dynamics.model, .build): symmetry, options, fault periods (modes: test_modes.py)."""
 
 import numpy as np
 import pytest
@@ -6,48 +6,8 @@ import pytest
 from geardyn.analysis.spectra import line_amplitude, sideband_amplitudes
 from geardyn.dynamics.build import DynamicsOptions
 from geardyn.dynamics.integrators import integrate
-from geardyn.dynamics.modes import modal_analysis
 from geardyn.faults import RootCrack, ToothFault
 from geardyn.train import Train
-
-
-def test_torsional_spur_mode_closed_form(tmp_path):
-    # A spur stage whose translations and tilts are held by 1e14 N/m (1e12 N m/rad) supports is a two-inertia torsional
-    # system: omega^2 = k (r_bp^2 / J_p + r_bg^2 / J_g). The finite supports shift it by ~k_m / k_s = 5e-6.
-    text = """
-[operating]
-input_speed_rpm = 1800
-input_torque_Nm = 100
-[[stage]]
-name = "spur"
-kind = "spur"
-normal_module_mm = 3
-normal_pressure_angle_deg = 20
-helix_angle_deg = 0
-face_width_mm = 20
-[stage.pinion]
-teeth = 30
-bore_radius_mm = 15
-support_stiffness_N_per_m = 1e14
-tilt_support_stiffness_Nm_per_rad = 1e12
-[stage.gear]
-teeth = 45
-bore_radius_mm = 20
-support_stiffness_N_per_m = 1e14
-tilt_support_stiffness_Nm_per_rad = 1e12
-"""
-    path = tmp_path / "spur.toml"
-    path.write_text(text)
-    model = Train.from_case(str(path)).dynamic_model()
-    modes = modal_analysis(model)
-    p, g = model.bodies
-    mesh = model.meshes[0]
-    geo = Train.from_case(str(path)).stage(1).geometry
-    rbp, rbg = geo.pinion.base_radius, geo.gear.base_radius
-    closed = np.sqrt(mesh.mean_stiffness * (rbp**2 / p.polar_inertia + rbg**2 / g.polar_inertia)) / (2 * np.pi)
-    elastic = modes.frequency[~modes.rigid]
-    assert elastic.min() == pytest.approx(closed, rel=5e-5)
-    assert modes.rigid.sum() == 1
 
 
 def test_symmetric_halves_have_no_net_axial_force(paper, healthy_model):
