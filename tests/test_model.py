@@ -7,7 +7,6 @@ from geardyn.analysis.spectra import line_amplitude, sideband_amplitudes
 from geardyn.dynamics.build import DynamicsOptions
 from geardyn.dynamics.integrators import integrate
 from geardyn.faults import RootCrack, ToothFault
-from geardyn.train import Train
 
 
 def test_symmetric_halves_have_no_net_axial_force(paper, healthy_model):
