@@ -101,7 +101,7 @@ def run(args) -> int:
         if shown >= args.count:
             break
         shown += 1
-        mesh = " ".join(f"{r['mesh_energy_fraction'][f'stage{s}']:6.0%}" for s in stages)
+        mesh = " ".join(f"{max(r['mesh_energy_fraction'][f'stage{s}'], 0.0):6.0%}" for s in stages)  # no "-0%"
         ld = f"{r['log_decrement']:7.2f}" if r["log_decrement"] is not None else f"{'-':>7}"
         dom = ", ".join(f"{d['dof']} {d['kinetic_energy_fraction']:.0%}" for d in r["dominant_dofs"][:2])
         print(f"  {r['mode']:4d} {r['frequency_Hz']:9.1f} {r['undamped_frequency_Hz']:9.1f} {r['damping_ratio']:6.3f} "

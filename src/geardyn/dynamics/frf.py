@@ -366,7 +366,7 @@ def speed_response(model: DynamicModel | LinearisedModel, speeds_rpm, model_spee
     SpeedResponse
     """
     if int(harmonics) != harmonics or harmonics < 1:
-        raise FRFError(f"harmonics = {harmonics!r}: a whole number >= 1")
+        raise FRFError(f"harmonics = {harmonics!r}: a whole number >= 1", parameter="harmonics")
     lin = model if isinstance(model, LinearisedModel) else linearise(model, harmonics)
     speeds = _check_positive(speeds_rpm, "speeds_rpm")
     if not model_speed_rpm > 0:
@@ -571,10 +571,10 @@ def _common_fundamental(freqs: list[Fraction]) -> Fraction:
 def _check_positive(values, name: str, allow_zero: bool = False) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(values, dtype=float))
     if arr.ndim != 1 or arr.size == 0:
-        raise FRFError(f"{name}: expected a non-empty 1-D array")
+        raise FRFError(f"{name}: expected a non-empty 1-D array", parameter=name)
     ok = arr >= 0 if allow_zero else arr > 0
     if not (np.all(np.isfinite(arr)) and np.all(ok)):
-        raise FRFError(f"{name}: every value must be finite and {'>= 0' if allow_zero else '> 0'}")
+        raise FRFError(f"{name}: every value must be finite and {'>= 0' if allow_zero else '> 0'}", parameter=name)
     return arr
 
 
