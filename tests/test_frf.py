@@ -1,5 +1,6 @@
 """The linearised frequency response against statics, the time simulation and the nonlinear sweep."""
 
+import warnings
 from importlib import resources
 
 import numpy as np
@@ -13,19 +14,23 @@ from geardyn.dynamics.frf import (
     parse_range,
     speed_response,
 )
-from geardyn.errors import GeardynError
+from geardyn.errors import GeardynError, GeardynWarning
 from geardyn.sweep import SweepSpec, open_sweep, run_sweep
 from geardyn.train import Train
 
 
 @pytest.fixture(scope="module")
 def paper():
-    return Train.from_case("paper")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)   # the seed's thin pinion rim (own test elsewhere)
+        return Train.from_case("paper")
 
 
 @pytest.fixture(scope="module")
 def paper_model(paper):
-    return paper.dynamic_model()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)
+        return paper.dynamic_model()
 
 
 def bordered_static(model, force):

@@ -1,6 +1,7 @@
 """Undamped and damped modes against closed forms and eigen-solves built here, independently."""
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from geardyn.dynamics.modes import (
     modal_analysis,
     support_damping_ratios,
 )
-from geardyn.errors import GeardynError
+from geardyn.errors import GeardynError, GeardynWarning
 from geardyn.train import Train
 
 SPUR_RIGID_SUPPORTS = """
@@ -43,7 +44,9 @@ tilt_support_stiffness_Nm_per_rad = 1e12
 
 @pytest.fixture(scope="module")
 def paper_model():
-    return Train.from_case("paper").dynamic_model()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)   # the seed's thin pinion rim (own test elsewhere)
+        return Train.from_case("paper").dynamic_model()
 
 
 @pytest.fixture(scope="module")
