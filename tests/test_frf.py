@@ -189,3 +189,22 @@ def test_speed_sweep_example_runs(tmp_path):
     rows = json.loads((tmp_path / "speed-sweep.json").read_text())["rows"]
     assert rows[0]["contact_loss_fraction"] == 0 and abs(rows[0]["difference_percent"]) < 5
     assert rows[1]["linear_predicts_contact_loss"] and rows[1]["contact_loss_fraction"] > 0
+
+
+def test_cli_frf_json_and_plot(tmp_path, capsys):
+    # `geardyn frf paper --stage 1 --speeds ... --json --plot`: the dynamic factor per speed, ISO's
+    # K_v and n_E1 beside the damped mesh mode (their ratio reported), and the figure written.
+    import json
+
+    from geardyn.cli import main
+
+    png = tmp_path / "kv.png"
+    assert main(["frf", "paper", "--stage", "1", "--speeds", "1000:11000:2500", "--json", "--plot", str(png)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["speed_rpm"] == [1000.0, 3500.0, 6000.0, 8500.0, 11000.0]
+    (st,) = data["stages"]
+    assert len(st["dynamic_factor"]) == 5 and len(st["iso"]["K_v"]) == 5
+    assert st["iso"]["ratio_to_damped_mesh_mode"] == pytest.approx(
+        st["iso"]["resonance_mesh_frequency_Hz"] / st["mesh_mode"]["frequency_Hz"])
+    assert png.stat().st_size > 10000
+    assert main(["frf", "paper", "--speeds", "0:100:10"]) == 2

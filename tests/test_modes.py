@@ -241,3 +241,37 @@ def test_bad_matrices_are_refused():
         damped_modes(np.array([1.0, 1.0]), np.zeros((3, 3)), np.eye(2))
     with pytest.raises(GeardynError, match="elements"):
         damped_modes(np.array([1.0, 1.0]), np.zeros((2, 2)), np.eye(2), [("half", "support", 0, 0.5 * np.eye(2))])
+
+
+def test_cli_modes_json_and_support_warning(capsys):
+    # `geardyn modes paper --json`: damped by default with the keys, and one warning per
+    # overdamped support naming the gear and its zeta (1.58 for a pinion half, 1.00 for a gear half).
+    import json
+
+    from geardyn.cli import main
+
+    assert main(["modes", "paper", "--json"]) == 0
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    assert data["damped"] is True
+    stage1 = max(data["modes"], key=lambda m: m["mesh_energy_fraction"]["stage1"])
+    assert stage1["dominant_stage"] == 1 and 0 < stage1["damping_ratio"] < 1
+    assert "stage1.pinion (each half)" in err and "zeta = 1.58" in err and "zeta = 1.00" in err
+    assert all("picked_by" in h for h in data["mesh_harmonics"])
+    pinion = next(b for b in data["bodies"] if b["gear"] == "stage1.pinion")
+    assert pinion["mass_kg"] == pytest.approx(2.0) and pinion["blank_mass_kg"] < 0.3     # the case's 2 kg
+
+
+def test_catalogue_example_case():
+    # examples/cases/paper-catalogue-bearings.toml: blank masses (no override) and supports below
+    # critical damping, so no support warning applies and the stage-1 mesh mode oscillates.
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "examples" / "cases" / "paper-catalogue-bearings.toml"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)
+        model = Train.from_case(str(path)).dynamic_model()
+    assert max(r["damping_ratio"] for r in support_damping_ratios(model)) < 1
+    modes = damped_modal_analysis(model)
+    j = modes.mesh_mode(1)
+    assert modes.oscillating[j] and modes.damping_ratio[j] < 0.3
