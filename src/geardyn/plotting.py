@@ -168,8 +168,13 @@ def plot_simulation(result, stage: int | None = None, f_max: float | None = None
     return fig
 
 
-def plot_campbell(train, modes, harmonics: int = 5):
-    """Campbell-style diagram: mesh harmonics against input speed, natural frequencies as lines."""
+def plot_campbell(train, modes, harmonics: int = 5, damped=None, min_fraction: float = 0.15):
+    """Campbell-style diagram: mesh harmonics against input speed, natural frequencies as lines.
+
+    With ``damped`` (:class:`geardyn.dynamics.modes.DampedModes`), the damped modes with at least
+    ``min_fraction`` of their strain energy in a stage's meshes are drawn in that stage's colour at
+    their damped frequency, with their half-power band ``f_d +- zeta f_n`` shaded.
+    """
     rpm0 = train.input_speed * 60 / (2 * np.pi)
     rpm = np.linspace(0, 1.5 * rpm0, 50)
     fig, axes = new_figure(figsize=(7, 5))
@@ -184,11 +189,23 @@ def plot_campbell(train, modes, harmonics: int = 5):
     for f in modes.frequency[~modes.rigid]:
         if f < f_max:
             ax.axhline(f, color="0.6", lw=0.5)
+    if damped is not None:
+        for st in train.stages:
+            frac = damped.energy_fraction("mesh", st.index)
+            for j in np.nonzero((frac >= min_fraction) & damped.oscillating & ~damped.rigid)[0]:
+                fd, half = damped.frequency[j], damped.damping_ratio[j] * damped.undamped_frequency[j]
+                if fd - half < f_max:
+                    ax.axhspan(fd - half, fd + half, color=f"C{st.index - 1}", alpha=0.08)
+                    ax.axhline(fd, color=f"C{st.index - 1}", lw=1.6, ls="--")
+                    ax.annotate(f"mode {j + 1}: {frac[j]:.0%} {st.name} mesh, zeta {damped.damping_ratio[j]:.2f}",
+                                (rpm[1], fd), fontsize="x-small", va="bottom", color=f"C{st.index - 1}")
     ax.axvline(rpm0, color="k", ls=":", lw=0.8, label="operating speed")
     ax.set_xlabel("input speed [rpm]")
     ax.set_ylabel("frequency [Hz]")
     ax.set_ylim(0, f_max)
-    ax.set_title("Campbell diagram: mesh harmonics (lines) and natural frequencies (grey)")
+    ax.set_title("Campbell diagram: mesh harmonics (lines) and natural frequencies (grey)"
+                 + ("\ndamped mesh modes dashed, their half-power bands shaded" if damped is not None else ""),
+                 fontsize="small")
     ax.legend(fontsize="small")
     return fig
 

@@ -84,7 +84,7 @@ def run(args) -> int:
     if args.plot:
         from geardyn.plotting import plot_campbell
 
-        write_figure(plot_campbell(train, modal_analysis(model)), args.plot)
+        write_figure(plot_campbell(train, modal_analysis(model), damped=modes), args.plot)
     if args.json:
         print_json({"damped": True, "modes": rows, "mesh_harmonics": harmonics, "bodies": bodies,
                     "supports": supports, "elements": modes.to_dict()["elements"]})
