@@ -237,14 +237,15 @@ def frequency_response(model: DynamicModel | LinearisedModel, frequency) -> Freq
     ----------
     model : DynamicModel or LinearisedModel
     frequency : array_like, shape (F,)
-        Excitation frequencies [Hz], >= 0.
+        Excitation frequencies [Hz], > 0 (at 0 Hz the train's free rotation makes ``K̄`` singular;
+        the quasi-static limit is approached continuously).
 
     Returns
     -------
     FrequencyResponse
     """
     lin = model if isinstance(model, LinearisedModel) else linearise(model, 0)
-    f = _check_positive(frequency, "frequency", allow_zero=True)
+    f = _check_positive(frequency, "frequency")     # 0 Hz: the free rigid rotation makes K̄ singular
     stages = lin.stages
     n_m = lin.gradient.shape[0]
     w = 2 * np.pi * f
