@@ -273,7 +273,7 @@ def test_analyze_cli_json(tmp_path, capsys):
     assert (tmp_path / "a.png").stat().st_size > 0
     assert main(["analyze", str(faulty), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["indicators"]["fm4"] is None and "rpm" in out["reasons"]["fm4"]
+    assert out["indicators"]["fm4"] is None and "shaft speed" in out["reasons"]["fm4"]
 
 
 @pytest.mark.parametrize("args, message", [

@@ -59,15 +59,17 @@ def test_readme_numbers_against_independent_references():
     assert 0.85 < number["mean"] * 1e9 / iso < 1.15
 
 
-def test_python_example_in_readme():
-    # The README's Python block, run as written (plotting to the Agg backend).
-    import matplotlib
-
-    matplotlib.use("Agg")
+def test_python_example_in_readme(tmp_path, monkeypatch):
+    # The README's Python block, run as written, in a scratch folder (it writes tvms.png and run.nc).
+    monkeypatch.chdir(tmp_path)
     block = re.search(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.DOTALL).group(1)
     namespace = {}
     exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102 - the README is ours
     assert 0.7e9 < namespace["k"].mean < 0.9e9
+    assert (tmp_path / "tvms.png").read_bytes()[:4] == b"\x89PNG" and (tmp_path / "run.nc").stat().st_size > 0
+    # the train built from physics objects gives the case's stiffness exactly
+    same = namespace["same"].stage(1).mesh_stiffness(slices=8, positions=16, faults=())
+    assert same.mean == namespace["train"].stage(1).mesh_stiffness(slices=8, positions=16, faults=()).mean
 
 
 def _update_examples():

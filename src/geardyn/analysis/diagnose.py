@@ -6,6 +6,8 @@ suffixes in the keys. An indicator the input cannot give is ``None`` with the re
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from geardyn.analysis import indicators as ind
@@ -222,12 +224,10 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
     for name, func in (("rms", ind.rms), ("peak_to_peak", ind.peak_to_peak), ("crest_factor", ind.crest_factor),
                        ("kurtosis", ind.kurtosis)):
         values[name] = func(x - x.mean()) if name != "peak_to_peak" else func(x)
-    tsa_names = ("fm0", "fm4", "m6a", "m8a", "na4", "na4_star", "nb4", "er", "ser")
     harm, sides, speed_info, tsa = [], [], {}, None
     duration = x.size / sample_rate
     if shaft_frequency is None or teeth is None:
-        for name in tsa_names:
-            values[name], reasons[name] = None, "needs the shaft speed and the number of teeth (--rpm, --teeth)"
+        _unavailable(values, reasons, "needs the shaft speed and the number of teeth")
     else:
         speed, note = resolve_speed(x, sample_rate, shaft_frequency, teeth, speed=speed, tach=tach,
                                     pulses_per_revolution=pulses_per_revolution, speed_window=speed_window,
@@ -236,101 +236,129 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
         if note:
             speed_info["speed_note"] = note
         f_s = speed.frequency
-        scale = f_s / shaft_frequency
         spacings = {"shaft": shaft_frequency} if spacings is None else spacings
-        spacings = {k: v * scale for k, v in spacings.items()}
-        revolutions = duration * f_s
-        relative = 3 * speed.uncertainty / f_s
-        if revolutions >= 2:      # lines in the angle domain: order-tracked, a wandering speed smears nothing
+        spacings = {k: v * f_s / shaft_frequency for k, v in spacings.items()}
+        revs = None
+        if duration * f_s >= 2:      # lines in the angle domain: order-tracked, a wandering speed smears nothing
             revs, points = resampled_revolutions(x, sample_rate, speed=speed, points=points, interpolation=interpolation)
-            y, rate, to_hz, unit = revs.ravel(), float(points), f_s, f_s     # positions in shaft orders
-            domain = f"order-tracked ({revs.shape[0]} revolutions, {points} points each)"
+            domain = _LineDomain(revs.ravel(), float(points), f_s, f_s,
+                                 f"order-tracked ({revs.shape[0]} revolutions, {points} points each)")
         else:
-            y, rate, to_hz, unit = x, float(sample_rate), 1.0, 1.0           # positions in Hz
-            domain = "time (fewer than two revolutions)"
-        expected = teeth * f_s / unit * np.arange(1, harmonics + 1)
-        expected = expected[expected * to_hz < 0.49 * sample_rate]
-        expected = expected[expected < 0.49 * rate]
-        if expected.size:
-            resolution = rate / y.size
-            tol = _tolerance(expected[0], resolution, relative, f_s / unit)
-            pf, pa = interpolated_lines(y, rate, expected, tol)
-            f, a = amplitude_spectrum(y, rate)
-            for h, (pos, peak, amp) in enumerate(zip(expected, pf, pa), start=1):
-                band = (np.abs(f - pos) <= 0.5 * f_s / unit) & (np.abs(f - pos) > tol + resolution)
-                floor = float(np.median(a[band])) if band.any() else 0.0
-                harm.append({"harmonic": h, "frequency_Hz": float(pos * to_hz), "peak_Hz": float(peak * to_hz),
-                             "amplitude": float(amp), "noise_floor": floor,
-                             "snr": float(amp / floor) if floor > 0 else None})
-        for h, pos in zip(harm, expected):
-            if h["snr"] is None or h["snr"] > 10:
-                sides += sideband_families(y, rate, pos, {k: v / unit for k, v in spacings.items()}, to_hz=to_hz,
-                                           relative=relative, max_order=sideband_orders)
-        speed_info["lines_domain"] = domain
-        if revolutions < 2:
-            for name in tsa_names:
-                values[name], reasons[name] = None, "the record holds fewer than two shaft revolutions"
+            domain = _LineDomain(x, float(sample_rate), 1.0, 1.0, "time (fewer than two revolutions)")
+        harm, sides = _mesh_lines(domain, sample_rate, teeth, f_s, 3 * speed.uncertainty / f_s, harmonics, spacings,
+                                  sideband_orders)
+        speed_info["lines_domain"] = domain.description
+        if revs is None:
+            _unavailable(values, reasons, "the record holds fewer than two shaft revolutions")
         else:
             tsa = TSA(revs.mean(axis=0), revs.shape[0], teeth)
-            d, r = tsa.difference, tsa.residual
-            values["fm0"] = ind.fm0(tsa.signal, tsa.mesh_harmonic_amplitudes())
-            level = ind.rms(tsa.signal - tsa.signal.mean())
-            if ind.rms(d) < ZERO_DIFFERENCE * level:
-                for name in ("fm4", "m6a", "m8a", "er"):
-                    values[name] = None
-                    reasons[name] = ("the difference signal is zero to the resampling's accuracy "
-                                     f"(rms below {ZERO_DIFFERENCE:g} of the TSA's): nothing but regular meshing")
-            else:
-                values["fm4"], values["m6a"], values["m8a"] = ind.fm4(d), ind.m6a(d), ind.m8a(d)
-                values["er"] = ind.energy_ratio(d, tsa.regular_meshing)
-            baselines = [np.asarray(b, dtype=float) for b in baseline_residuals]
-            if any(b.size != r.size for b in baselines):
-                raise AnalysisError(f"baseline residuals must have {r.size} points per revolution, like this record")
-            if ind.rms(r) < ZERO_DIFFERENCE * level:
-                values["na4"], values["na4_star"] = None, None
-                reasons["na4"] = reasons["na4_star"] = ("the residual signal is zero to the resampling's accuracy "
-                                                        f"(rms below {ZERO_DIFFERENCE:g} of the TSA's)")
-            else:
-                values["na4"] = ind.na4(r, baselines)
-                reasons["na4"] = (f"run ensemble of {len(baselines)} baseline record(s) and this one" if baselines
-                                  else "no run ensemble: the variance of this run (NA4 = residual kurtosis)")
-                variance = baseline_residual_variance or (float(np.mean([np.var(b) for b in baselines]))
-                                                          if baselines else None)
-                if variance:
-                    values["na4_star"] = ind.na4_star(r, variance)
-                else:
-                    values["na4_star"], reasons["na4_star"] = None, "needs a healthy baseline (--baseline FILE)"
-            spec = np.fft.rfft(tsa.signal)
-            orders = np.arange(spec.size)
-            band = np.abs(orders - teeth) <= max(1, teeth // 2)
-            values["nb4"] = ind.nb4(np.fft.irfft(np.where(band, spec, 0), n=tsa.signal.size))
+            _tsa_indicators(tsa, values, reasons, baseline_residuals, baseline_residual_variance)
         own = [s for s in sides if s["spacing_name"] == next(iter(spacings))]
         values["ser"] = own[0]["ser"] if own else None
         if not own:
             reasons["ser"] = "no mesh harmonic above the noise floor"
-    disp, report = to_displacement(x, sample_rate, kind, cutoff, shaft_frequency)
     out = {}
     if speed_info:
         out.update({k: speed_info[k] for k in ("speed_rpm", "speed_source", "speed_uncertainty_rpm")})
         out["speed"] = speed_info
-    out.update({
-        "indicators": values,
-        "reasons": reasons,
-        "mesh_harmonics": harm,
-        "sidebands": sides,
-        "integration": report,
-        "sample_rate_Hz": float(sample_rate),
-        "duration_s": float(duration),
-        "kind": kind,
-    })
+    out.update({"indicators": values, "reasons": reasons, "mesh_harmonics": harm, "sidebands": sides})
+    out.update(_displacement_summary(x, sample_rate, kind, cutoff, shaft_frequency))
+    out.update({"sample_rate_Hz": float(sample_rate), "duration_s": float(duration), "kind": kind})
+    if tsa is not None:
+        out["tsa"] = {"revolutions": tsa.revolutions, "points": int(tsa.signal.size), "interpolation": interpolation}
+    return out
+
+
+TSA_INDICATORS = ("fm0", "fm4", "m6a", "m8a", "na4", "na4_star", "nb4", "er", "ser")
+
+
+def _unavailable(values: dict, reasons: dict, why: str) -> None:
+    for name in TSA_INDICATORS:
+        values[name], reasons[name] = None, why
+
+
+@dataclass(frozen=True)
+class _LineDomain:
+    """Where mesh lines are read: samples ``y`` at ``rate`` per ``unit`` (1 Hz, or one shaft order at
+    ``unit`` Hz); ``to_hz`` converts a position to Hz."""
+
+    y: np.ndarray
+    rate: float
+    to_hz: float
+    unit: float
+    description: str
+
+
+def _mesh_lines(domain: _LineDomain, sample_rate, teeth, f_s, relative, harmonics, spacings, sideband_orders):
+    """Mesh harmonics (interpolated peaks, local noise floor, SNR) and their sideband families."""
+    y, rate, to_hz, unit = domain.y, domain.rate, domain.to_hz, domain.unit
+    expected = teeth * f_s / unit * np.arange(1, harmonics + 1)
+    expected = expected[expected * to_hz < 0.49 * sample_rate]
+    expected = expected[expected < 0.49 * rate]
+    harm, sides = [], []
+    if expected.size:
+        resolution = rate / y.size
+        tol = _tolerance(expected[0], resolution, relative, f_s / unit)
+        pf, pa = interpolated_lines(y, rate, expected, tol)
+        f, a = amplitude_spectrum(y, rate)
+        for h, (pos, peak, amp) in enumerate(zip(expected, pf, pa, strict=True), start=1):
+            band = (np.abs(f - pos) <= 0.5 * f_s / unit) & (np.abs(f - pos) > tol + resolution)
+            floor = float(np.median(a[band])) if band.any() else 0.0
+            harm.append({"harmonic": h, "frequency_Hz": float(pos * to_hz), "peak_Hz": float(peak * to_hz),
+                         "amplitude": float(amp), "noise_floor": floor,
+                         "snr": float(amp / floor) if floor > 0 else None})
+    for h, pos in zip(harm, expected, strict=False):
+        if h["snr"] is None or h["snr"] > 10:
+            sides += sideband_families(y, rate, pos, {k: v / unit for k, v in spacings.items()}, to_hz=to_hz,
+                                       relative=relative, max_order=sideband_orders)
+    return harm, sides
+
+
+def _tsa_indicators(tsa, values, reasons, baseline_residuals, baseline_residual_variance) -> None:
+    """FM0, FM4, M6A, M8A, ER, NA4, NA4* and NB4 of a time-synchronous average (into ``values``)."""
+    d, r = tsa.difference, tsa.residual
+    values["fm0"] = ind.fm0(tsa.signal, tsa.mesh_harmonic_amplitudes())
+    level = ind.rms(tsa.signal - tsa.signal.mean())
+    if ind.rms(d) < ZERO_DIFFERENCE * level:
+        for name in ("fm4", "m6a", "m8a", "er"):
+            values[name] = None
+            reasons[name] = ("the difference signal is zero to the resampling's accuracy "
+                             f"(rms below {ZERO_DIFFERENCE:g} of the TSA's): nothing but regular meshing")
+    else:
+        values["fm4"], values["m6a"], values["m8a"] = ind.fm4(d), ind.m6a(d), ind.m8a(d)
+        values["er"] = ind.energy_ratio(d, tsa.regular_meshing)
+    baselines = [np.asarray(b, dtype=float) for b in baseline_residuals]
+    if any(b.size != r.size for b in baselines):
+        raise AnalysisError(f"baseline residuals must have {r.size} points per revolution, like this record")
+    if ind.rms(r) < ZERO_DIFFERENCE * level:
+        values["na4"], values["na4_star"] = None, None
+        reasons["na4"] = reasons["na4_star"] = ("the residual signal is zero to the resampling's accuracy "
+                                                f"(rms below {ZERO_DIFFERENCE:g} of the TSA's)")
+    else:
+        values["na4"] = ind.na4(r, baselines)
+        reasons["na4"] = (f"run ensemble of {len(baselines)} baseline record(s) and this one" if baselines
+                          else "no run ensemble: the variance of this run (NA4 = residual kurtosis)")
+        variance = baseline_residual_variance or (float(np.mean([np.var(b) for b in baselines]))
+                                                  if baselines else None)
+        if variance:
+            values["na4_star"] = ind.na4_star(r, variance)
+        else:
+            values["na4_star"], reasons["na4_star"] = None, "needs a healthy baseline record"
+    spec = np.fft.rfft(tsa.signal)
+    band = np.abs(np.arange(spec.size) - tsa.teeth) <= max(1, tsa.teeth // 2)
+    values["nb4"] = ind.nb4(np.fft.irfft(np.where(band, spec, 0), n=tsa.signal.size))
+
+
+def _displacement_summary(x, sample_rate, kind, cutoff, shaft_frequency) -> dict:
+    """The displacement (or rotation) the record integrates to, and the integration's report."""
+    disp, report = to_displacement(x, sample_rate, kind, cutoff, shaft_frequency)
+    out = {"integration": report}
     if kind in ("acceleration", "velocity", "displacement"):
         out["displacement"] = {"max_um": float(np.abs(disp).max() * 1e6), "peak_to_peak_um": float(np.ptp(disp) * 1e6),
                                "rms_um": float(np.sqrt(np.mean(disp**2)) * 1e6)}
     elif kind == "rotation":
         out["rotation"] = {"max_urad": float(np.abs(disp).max() * 1e6), "peak_to_peak_urad": float(np.ptp(disp) * 1e6),
                            "rms_urad": float(np.sqrt(np.mean(disp**2)) * 1e6)}
-    if tsa is not None:
-        out["tsa"] = {"revolutions": tsa.revolutions, "points": int(tsa.signal.size), "interpolation": interpolation}
     return out
 
 

@@ -410,8 +410,8 @@ def estimate_speed(signal, sample_rate: float, nominal: float, teeth: int | None
     usable = [ln for ln in lines if ln["snr"] >= min_snr]
     if not usable:
         raise NoLineError(f"no mesh harmonic or shaft line stands {min_snr:g} x above the floor within "
-                            f"+-{window:.1%} of the nominal speed {nominal * 60:g} rpm; check --rpm and --teeth "
-                            "or widen --speed-window")
+                            f"+-{window:.1%} of the nominal speed {nominal * 60:g} rpm; check the nominal speed and "
+                            "the number of teeth, or widen the speed window", parameter="speed_window")
     best = max(usable, key=lambda ln: ln["order"] * ln["snr"])
     first = best["frequency_Hz"] / best["order"]
     half = 0.45 * first if half_band is None else half_band

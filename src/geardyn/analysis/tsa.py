@@ -115,7 +115,8 @@ class TSA:
 
     def _mesh_orders(self, sidebands: bool):
         if self.teeth is None:
-            raise ValueError("the regular, residual and difference signals need the number of teeth")
+            raise AnalysisError("the regular, residual and difference signals need the number of teeth",
+                                parameter="teeth")
         n_max = self.signal.size // 2
         orders = []
         for h in range(1, n_max // self.teeth + 1):

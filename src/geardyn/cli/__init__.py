@@ -36,6 +36,8 @@ FLAGS = {
     "hertz": "--hertz",
     "resume": "--resume",
     "method": "--integrator",
+    "speed_window": "--speed-window",
+    "read_signal.sample_rate": "--fs",
     "speeds_rpm": "--speeds",
     "harmonics": "--harmonics",
 }

@@ -228,8 +228,70 @@ def _gear_bodies(stage: StageGeometry, member: str, spec: GearBody, material: Ma
                  spec.support_damping, spec.tilt_stiffness, spec.tilt_damping, sign, speed) for lab in labels]
 
 
+def _groove_couplings(st: StageInput, bodies: list[Body], p_idx, g_idx, options: DynamicsOptions) -> list[Spring]:
+    """The left-right coupling of each herringbone gear: the shaft plus the groove neck (docs/theory.md §9)."""
+    geo = st.geometry
+    springs = []
+    for idx, member, spec, mat in ((p_idx, "pinion", st.pinion, st.pinion_material),
+                                   (g_idx, "gear", st.gear, st.gear_material)):
+        radius = spec.groove_radius if spec.groove_radius is not None else getattr(geo, member).root_radius
+        k_c = groove_coupling_stiffness(mat, radius, geo.half_face_width + geo.relief_groove_width,
+                                        cap_scale=options.coupling_scale)
+        a = bodies[idx[0]]
+        m_eq = np.array([a.mass, a.mass, a.mass, a.diametral_inertia, a.diametral_inertia, a.polar_inertia]) / 2
+        springs.append(Spring(idx[0], idx[1], k_c, 2 * options.coupling_damping_ratio * np.sqrt(k_c * m_eq),
+                              f"{st.name}.{member}.groove"))
+    return springs
+
+
+def _shaft_springs(k: int, bodies: list[Body], previous_gear, p_idx, options: DynamicsOptions) -> list[Spring]:
+    """The intermediate shaft from stage ``k - 1``'s gear to stage ``k``'s pinion: torsion only.
+
+    Attached half to half (left-left, right-right, each ``k_shaft / halves``) so that identical
+    halves stay symmetric; a single spring from the gear's right half to the pinion's left half
+    would make the two halves carry different torques (docs/theory.md §9).
+    """
+    pairs = list(zip(previous_gear, p_idx, strict=True)) if len(previous_gear) == len(p_idx) else \
+        [(a, b) for a in previous_gear for b in p_idx]
+    kz = options.shaft_stiffness / len(pairs)
+    springs = []
+    for a, b in pairs:
+        Ja, Jb = bodies[a].polar_inertia, bodies[b].polar_inertia
+        cz = 2 * options.shaft_damping_ratio * np.sqrt(kz * Ja * Jb / (Ja + Jb))
+        springs.append(Spring(a, b, np.array([0, 0, 0, 0, 0, kz]), np.array([0, 0, 0, 0, 0, cz]),
+                              f"shaft {k - 1}-{k}: {bodies[a].name} - {bodies[b].name}"))
+    return springs
+
+
+def _stage_meshes(k: int, st: StageInput, bodies: list[Body], p_idx, g_idx, options: DynamicsOptions) -> list[Mesh]:
+    """One mesh per half: gradient, TVMS table (or its Fourier series), damping and excitation."""
+    geo, pair = st.geometry, st.geometry.pair
+    sign = pinion_rotation_sign(k)
+    meshes = []
+    for half in range(geo.halves):
+        table = np.asarray(st.tvms[half], dtype=float)
+        if options.tvms == "fourier":
+            periods = round(st.table_period * geo.pinion.teeth / (2 * np.pi))
+            table = fourier_tvms(table, options.fourier_order or 10 * max(periods, 1))
+        Jp, Jg = bodies[p_idx[half]].polar_inertia, bodies[g_idx[half]].polar_inertia
+        m_e = Jp * Jg / (Jp * pair.gear.base_radius**2 + Jg * pair.pinion.base_radius**2)
+        meshes.append(Mesh(
+            name=f"{st.name}.{'LR'[half] if geo.halves == 2 else 'mesh'}",
+            pinion_body=p_idx[half], gear_body=g_idx[half],
+            gradient=mesh_gradient(geo, sign, axial_sign(half), options.contact_point), stiffness_table=table,
+            table_period=st.table_period, pinion_speed=st.pinion_speed,
+            damping=2 * options.mesh_damping_ratio * np.sqrt(np.mean(table) * m_e),
+            te_mean=options.te_mean, te_amplitudes=np.asarray(options.te_amplitudes, dtype=float),
+            te_phases=np.asarray(options.te_phases or [0.0] * len(options.te_amplitudes), dtype=float),
+            mesh_frequency=geo.pinion.teeth * st.pinion_speed / (2 * np.pi), backlash=options.backlash,
+            friction_table=None if st.friction_tables is None else np.asarray(st.friction_tables[half]),
+            stage=k, half=half,
+        ))
+    return meshes
+
+
 def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOptions()) -> DynamicModel:
-    """Assemble the lumped-parameter model of a train (MODEL.md §10).
+    """Assemble the lumped-parameter model of a train (docs/theory.md §9).
 
     Stage ``k + 1``'s pinion shares the shaft of stage ``k``'s gear: the two are joined by a
     torsional spring (the intermediate shaft). The input torque acts on the first pinion, the load
@@ -238,70 +300,22 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
     bodies: list[Body] = []
     meshes: list[Mesh] = []
     springs: list[Spring] = []
-    first_pinion, last_gear = [], []
-    previous_gear: list[int] = []
+    first_pinion, previous_gear = [], []
     for k, st in enumerate(stages, start=1):
         sign = pinion_rotation_sign(k)
         geo = st.geometry
-        gear_speed = st.pinion_speed * geo.pinion.teeth / geo.gear.teeth
         p_idx = list(range(len(bodies), len(bodies) + geo.halves))
         bodies += _gear_bodies(geo, "pinion", st.pinion, st.pinion_material, sign, st.pinion_speed, st.name)
         g_idx = list(range(len(bodies), len(bodies) + geo.halves))
-        bodies += _gear_bodies(geo, "gear", st.gear, st.gear_material, -sign, gear_speed, st.name)
-        if k == 1:
-            first_pinion = p_idx
-        last_gear = g_idx
-        # left-right coupling of herringbone gears
+        bodies += _gear_bodies(geo, "gear", st.gear, st.gear_material, -sign,
+                               st.pinion_speed * geo.pinion.teeth / geo.gear.teeth, st.name)
+        first_pinion = first_pinion or p_idx
         if geo.halves == 2:
-            for idx, member, spec, mat in ((p_idx, "pinion", st.pinion, st.pinion_material),
-                                           (g_idx, "gear", st.gear, st.gear_material)):
-                gear = getattr(geo, member)
-                radius = spec.groove_radius if spec.groove_radius is not None else gear.root_radius
-                k_c = groove_coupling_stiffness(mat, radius, geo.half_face_width + geo.relief_groove_width,
-                                                cap_scale=options.coupling_scale)
-                a, b = bodies[idx[0]], bodies[idx[1]]
-                m_eq = np.array([a.mass, a.mass, a.mass, a.diametral_inertia, a.diametral_inertia,
-                                 a.polar_inertia]) / 2
-                springs.append(Spring(idx[0], idx[1], k_c, 2 * options.coupling_damping_ratio * np.sqrt(k_c * m_eq),
-                                      f"{st.name}.{member}.groove"))
-        # Intermediate shaft to the previous stage's gear: torsion only, attached half to half
-        # (left-left, right-right, each k / halves) so that identical halves stay symmetric. MODEL.md
-        # §10.5 suggests one spring between the gear's right and the pinion's left half (ASSUMED
-        # there); that would make the two halves carry different torques.
+            springs += _groove_couplings(st, bodies, p_idx, g_idx, options)
         if previous_gear:
-            pairs = list(zip(previous_gear, p_idx)) if len(previous_gear) == len(p_idx) else \
-                [(a, b) for a in previous_gear for b in p_idx]
-            kz = options.shaft_stiffness / len(pairs)
-            for a, b in pairs:
-                Ja, Jb = bodies[a].polar_inertia, bodies[b].polar_inertia
-                cz = 2 * options.shaft_damping_ratio * np.sqrt(kz * Ja * Jb / (Ja + Jb))
-                springs.append(Spring(a, b, np.array([0, 0, 0, 0, 0, kz]), np.array([0, 0, 0, 0, 0, cz]),
-                                      f"shaft {k - 1}-{k}: {bodies[a].name} - {bodies[b].name}"))
+            springs += _shaft_springs(k, bodies, previous_gear, p_idx, options)
         previous_gear = g_idx
-        # meshes, one per half
-        pair = geo.pair
-        mesh_freq = geo.pinion.teeth * st.pinion_speed / (2 * np.pi)
-        for half in range(geo.halves):
-            grad = mesh_gradient(geo, sign, axial_sign(half), options.contact_point)
-            table = np.asarray(st.tvms[half], dtype=float)
-            if options.tvms == "fourier":
-                periods = round(st.table_period * geo.pinion.teeth / (2 * np.pi))
-                table = fourier_tvms(table, options.fourier_order or 10 * max(periods, 1))
-            Jp, Jg = bodies[p_idx[half]].polar_inertia, bodies[g_idx[half]].polar_inertia
-            rbp, rbg = pair.pinion.base_radius, pair.gear.base_radius
-            m_e = Jp * Jg / (Jp * rbg**2 + Jg * rbp**2)
-            c_m = 2 * options.mesh_damping_ratio * np.sqrt(np.mean(table) * m_e)
-            fric = None
-            if st.friction_tables is not None:
-                fric = np.asarray(st.friction_tables[half])
-            meshes.append(Mesh(
-                name=f"{st.name}.{'LR'[half] if geo.halves == 2 else 'mesh'}",
-                pinion_body=p_idx[half], gear_body=g_idx[half], gradient=grad, stiffness_table=table,
-                table_period=st.table_period, pinion_speed=st.pinion_speed, damping=c_m,
-                te_mean=options.te_mean, te_amplitudes=np.asarray(options.te_amplitudes, dtype=float),
-                te_phases=np.asarray(options.te_phases or [0.0] * len(options.te_amplitudes), dtype=float),
-                mesh_frequency=mesh_freq, backlash=options.backlash, friction_table=fric, stage=k, half=half,
-            ))
+        meshes += _stage_meshes(k, st, bodies, p_idx, g_idx, options)
     n = 6 * len(bodies)
     torque = np.zeros(n)
     load_damping = np.zeros(n)
@@ -309,9 +323,9 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
     ratio = np.prod([s.geometry.gear.teeth / s.geometry.pinion.teeth for s in stages])
     for i in first_pinion:
         torque[6 * i + 5] = bodies[i].rotation_sign * t_in / len(first_pinion)
-    for i in last_gear:
-        torque[6 * i + 5] = -bodies[i].rotation_sign * t_in * ratio / len(last_gear)
-        load_damping[6 * i + 5] = options.load_damping / len(last_gear)
+    for i in previous_gear:                       # the last stage's gear carries the load
+        torque[6 * i + 5] = -bodies[i].rotation_sign * t_in * ratio / len(previous_gear)
+        load_damping[6 * i + 5] = options.load_damping / len(previous_gear)
     return DynamicModel(tuple(bodies), tuple(meshes), tuple(springs), torque, load_damping, options=options,
                         stage_names=tuple(s.name for s in stages), input_torque=t_in, output_torque=t_in * ratio)
 

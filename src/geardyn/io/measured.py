@@ -338,7 +338,8 @@ def read_signal(path, channel=None, sample_rate: float | None = None, unit: str 
         raise MeasuredDataError(f"{path}: unknown format {path.suffix!r} (readable: {', '.join(sorted(READERS))})")
     x, rate, name, file_unit = reader(path, channel, sample_rate)
     if rate is None or not rate > 0:
-        raise MeasuredDataError(f"{path}: the file gives no sample rate; pass it with --fs HZ")
+        raise MeasuredDataError(f"{path}: the file gives no sample rate; give it explicitly (sample_rate)",
+                                parameter="read_signal.sample_rate")
     file_unit = file_unit.strip()
     if unit and file_unit and unit.strip() != file_unit:
         same = unit_info(unit) == unit_info(file_unit)
