@@ -28,6 +28,7 @@ __all__ = [
     "progress_bar",
     "select_stages",
     "stage_of",
+    "title_prefix",
     "write_figure",
     "wrote",
 ]
@@ -79,6 +80,11 @@ def write_figure(fig, path) -> None:
     path = Path(path)
     write_atomic(path, lambda p: fig.savefig(p, format=path.suffix.lstrip(".") or "png", dpi=110))
     wrote(path)
+
+
+def title_prefix(train) -> str:
+    """``"TITLE: "`` for a titled train, nothing for an untitled one."""
+    return f"{train.title}: " if train.title else ""
 
 
 def stage_of(train, number: int):

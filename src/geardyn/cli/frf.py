@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from geardyn.cli._common import positive_int, print_json, stage_of, write_figure
+from geardyn.cli._common import positive_int, print_json, stage_of, title_prefix, write_figure
 from geardyn.errors import GeardynError
 
 
@@ -77,7 +77,7 @@ def run(args) -> int:
     if args.json:
         print_json(out)
         return 0
-    title = f"{train.title}: " if train.title else ""
+    title = title_prefix(train)
     print(f"{title}linearised response (first-order harmonic balance, {args.harmonics} harmonics "
           f"of TE and TVMS), dynamic factor = peak / static mesh force")
     for block in out["stages"]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 
-from geardyn.cli._common import positive_int, print_json, write_figure
+from geardyn.cli._common import positive_int, print_json, title_prefix, write_figure
 from geardyn.errors import GeardynWarning
 
 HARMONICS = 5
@@ -90,7 +90,7 @@ def run(args) -> int:
                     "supports": supports, "elements": modes.to_dict()["elements"]})
         return 0
     stages = modes.stages
-    title = f"{train.title}: " if train.title else ""
+    title = title_prefix(train)
     print(f"{title}{model.n_dof} DOF, damped modes of the mean-stiffness system (state space)")
     head = " ".join(f"{'mesh' + str(s):>6}" for s in stages)
     print(f"  {'mode':>4} {'f_d [Hz]':>9} {'f_n [Hz]':>9} {'zeta':>6} {'log dec':>7} {head} {'supp.':>6} stage  dominant DOFs")
@@ -138,7 +138,7 @@ def _run_undamped(args, train, model, modes) -> int:
     if args.json:
         print_json({"damped": False, "modes": rows, "mesh_harmonics": harmonics})
         return 0
-    title = f"{train.title}: " if train.title else ""
+    title = title_prefix(train)
     print(f"{title}{model.n_dof} DOF, mean-stiffness modes (undamped)")
     for r in rows[:args.count]:
         dom = ", ".join(f"{d['dof']} {d['kinetic_energy_fraction']:.0%}" for d in r["dominant_dofs"])

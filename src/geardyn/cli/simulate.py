@@ -12,6 +12,7 @@ from geardyn.cli._common import (
     print_json,
     progress_bar,
     stage_of,
+    title_prefix,
     write_figure,
     wrote,
 )
@@ -61,7 +62,7 @@ def run(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    title = f"{train.title}: " if train.title else ""
+    title = title_prefix(train)
     print(f"{title}{model.n_dof} DOF, {summary['duration_s']:g} s recorded after "
           f"{args.transient:g} s, {summary['method']}, wall time {summary['wall_time_s']:.2f} s")
     for st in summary["stages"]:

@@ -298,6 +298,12 @@ def mesh_outputs(t, Y, model):
 
 
 @nb.njit(cache=True)
+def _outputs(n_samples, n, nm):
+    """Sampled generalised displacements (S, n), mesh DTE (S, M) and mesh force (S, M)."""
+    return np.empty((n_samples, n)), np.empty((n_samples, nm)), np.empty((n_samples, nm))
+
+
+@nb.njit(cache=True)
 def diverged(y, limit):
     """Index of the first state entry that is non-finite or beyond ``limit``, else -1."""
     for i in range(y.size):
@@ -318,9 +324,7 @@ def rk4(t0, y0, dt, steps_per_sample, n_samples, limit, model):
     N = y0.size
     n = N // 2
     nm = model.mesh.dofs.shape[0]
-    out_q = np.empty((n_samples, n))
-    out_d = np.empty((n_samples, nm))
-    out_f = np.empty((n_samples, nm))
+    out_q, out_d, out_f = _outputs(n_samples, n, nm)
     y = y0.copy()
     k1 = np.empty(N)
     k2 = np.empty(N)
@@ -385,9 +389,7 @@ def dopri54(t0, y0, h0, dt_out, n_samples, rtol, atol, h_max, limit, Cc, A, Bw, 
     N = y0.size
     n = N // 2
     nm = model.mesh.dofs.shape[0]
-    out_q = np.empty((n_samples, n))
-    out_d = np.empty((n_samples, nm))
-    out_f = np.empty((n_samples, nm))
+    out_q, out_d, out_f = _outputs(n_samples, n, nm)
     y = y0.copy()
     K = np.empty((7, N))
     tmp = np.empty(N)
