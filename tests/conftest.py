@@ -42,14 +42,18 @@ def paper():
 @pytest.fixture(scope="module")
 def healthy_model(paper):
     """Its healthy 48-DOF model."""
-    return paper.dynamic_model()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)  # the study's thin pinion rim; tested on its own
+        return paper.dynamic_model()
 
 
 @pytest.fixture(scope="module")
 def healthy_run(paper):
     """0.8 s of the healthy train after 0.2 s: whole periods of 750, 312.5, 30 and 12.5 Hz, so every
     line falls on a bin (1.25 Hz)."""
-    return paper.simulate(duration=0.8, transient=0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)
+        return paper.simulate(duration=0.8, transient=0.2)
 
 
 @pytest.fixture(autouse=True)

@@ -44,7 +44,7 @@ def test_clean_tone_indicators_at_their_closed_forms(f_shaft):
     # M6A, M8A and NA4 within 1 % of the closed forms above (issue).
     t = np.arange(int(4 * FS)) / FS
     x = np.cos(2 * np.pi * 32 * f_shaft * t + 0.4) + 0.3 * np.cos(2 * np.pi * 7 * f_shaft * t + 1.0)
-    out = diagnose(x, FS, "acceleration", 30.0, 32)
+    out = diagnose(x, FS, "acceleration", 30.0, 32).to_dict()
     assert out["speed_rpm"] / 60 == pytest.approx(f_shaft, rel=1e-5)
     for name, value in SINE.items():
         assert out["indicators"][name] == pytest.approx(value, rel=0.01), name
@@ -56,10 +56,10 @@ def test_a_clean_mesh_tone_has_no_difference_signal():
     # interpolation at the nominal speed shows the artefact the band-limited one removes.
     t = np.arange(int(4 * FS)) / FS
     x = np.cos(2 * np.pi * 32 * 30.0 * t + 0.4)
-    out = diagnose(x, FS, "acceleration", 30.0, 32)
+    out = diagnose(x, FS, "acceleration", 30.0, 32).to_dict()
     for name in ("fm4", "m6a", "m8a", "na4"):
         assert out["indicators"][name] is None and "zero" in out["reasons"][name]
-    lin = diagnose(x, FS, "acceleration", 30.0, 32, interpolation="linear", track=False)
+    lin = diagnose(x, FS, "acceleration", 30.0, 32, interpolation="linear", track=False).to_dict()
     assert lin["indicators"]["fm4"] is not None
 
 
@@ -85,8 +85,8 @@ def test_order_tracked_indicators_separate_faulty_from_healthy():
     # (issue). Healthy: same rig without the local fault's modulation and impact, another noise seed.
     faulty = rig_signal(snr_db=10.0, seed=3)
     healthy = rig_signal(snr_db=10.0, am_depth=0.0, pm_depth=0.0, impulse=0.0, seed=4)
-    a = diagnose(faulty.signal, FS, "acceleration", 30.0, 32)["indicators"]
-    b = diagnose(healthy.signal, FS, "acceleration", 30.0, 32)["indicators"]
+    a = diagnose(faulty.signal, FS, "acceleration", 30.0, 32).indicators
+    b = diagnose(healthy.signal, FS, "acceleration", 30.0, 32).indicators
     assert a["fm4"] > 2 * b["fm4"] and a["na4"] > 2 * b["na4"]
     # the healthy difference signal is the averaged noise: Gaussian, FM4 near 3 (1024 points:
     # standard error sqrt(24 / 1024) = 0.15; 4 of them)
@@ -101,7 +101,7 @@ def test_mesh_line_and_sideband_family_at_the_measured_speed():
     # (z = 47), where the rig has no modulation.
     rig = rig_signal(snr_db=10.0)
     out = diagnose(rig.signal, FS, "acceleration", 30.0, 32,
-                   spacings={"pinion shaft": 30.0, "gear shaft": 30.0 * 32 / 47})
+                   spacings={"pinion shaft": 30.0, "gear shaft": 30.0 * 32 / 47}).to_dict()
     f_m = rig.mean_mesh_frequency
     assert out["mesh_harmonics"][0]["frequency_Hz"] == pytest.approx(f_m, rel=5e-4)
     assert out["mesh_harmonics"][0]["peak_Hz"] == pytest.approx(f_m, rel=5e-4)
@@ -127,8 +127,8 @@ def test_baseline_ensemble_for_na4_and_na4_star():
     base = [residual(rig_signal(snr_db=10.0, am_depth=0.0, pm_depth=0.0, impulse=0.0, seed=s)) for s in (10, 11)]
     healthy = rig_signal(snr_db=10.0, am_depth=0.0, pm_depth=0.0, impulse=0.0, seed=12)
     faulty = rig_signal(snr_db=10.0, seed=13)
-    h = diagnose(healthy.signal, FS, "acceleration", 30.0, 32, baseline_residuals=base, points=1024)
-    f = diagnose(faulty.signal, FS, "acceleration", 30.0, 32, baseline_residuals=base, points=1024)
+    h = diagnose(healthy.signal, FS, "acceleration", 30.0, 32, baseline_residuals=base, points=1024).to_dict()
+    f = diagnose(faulty.signal, FS, "acceleration", 30.0, 32, baseline_residuals=base, points=1024).to_dict()
     assert h["indicators"]["na4_star"] == pytest.approx(3.0, abs=0.6)
     assert f["indicators"]["na4_star"] > 5 * h["indicators"]["na4_star"]
     r = residual(faulty)
@@ -143,7 +143,7 @@ def test_strongest_channel():
     faulty = rig_signal(snr_db=10.0, seed=5)
     weak = rig_signal(snr_db=-5.0, seed=6)
     healthy = rig_signal(snr_db=10.0, am_depth=0.0, pm_depth=0.0, impulse=0.0, seed=7)
-    results = {name: diagnose(r.signal, FS, "acceleration", 30.0, 32)
+    results = {name: diagnose(r.signal, FS, "acceleration", 30.0, 32).to_dict()
                for name, r in (("a1", weak), ("a2", faulty), ("a3", healthy))}
     assert strongest_channel(results) == ("a2", "fm4")
 
@@ -164,7 +164,7 @@ def test_diagnose_falls_back_to_the_nominal_speed_only_when_no_line_is_found():
     from geardyn.analysis.errors import AnalysisError
 
     x = np.random.default_rng(8).standard_normal(int(2 * FS))
-    out = diagnose(x, FS, "acceleration", 30.0, 32)
+    out = diagnose(x, FS, "acceleration", 30.0, 32).to_dict()
     assert out["speed_source"] == "nominal" and "nominal speed is used" in out["speed"]["speed_note"]
     with pytest.raises(AnalysisError, match="speed window"):
         diagnose(x, FS, "acceleration", 30.0, 32, speed_window=0.9)

@@ -62,9 +62,9 @@ def test_a_displacement_is_never_integrated():
     x = 1e-6 * np.sin(2 * np.pi * 50 * np.arange(5000) / FS) + 3e-6
     y, report = to_displacement(x, FS, "displacement")
     assert report is None and np.allclose(y, x - x.mean())
-    out = diagnose(x, FS, "displacement")
+    out = diagnose(x, FS, "displacement").to_dict()
     assert out["integration"] is None and out["displacement"]["max_um"] == pytest.approx(1.0, rel=1e-3)
-    rot = diagnose(x, FS, "rotation")
+    rot = diagnose(x, FS, "rotation").to_dict()
     assert rot["integration"] is None and "displacement" not in rot and rot["rotation"]["max_urad"] == \
         pytest.approx(1.0, rel=1e-3)
 

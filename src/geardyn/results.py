@@ -27,6 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from geardyn.geometry import StageGeometry
 
 __all__ = [
+    "Diagnosis",
     "FECheckResult",
     "FaultReductions",
     "FaultTableRow",
@@ -442,6 +443,58 @@ class SimulationResult(Result):
         from geardyn.plotting import plot_simulation
 
         return plot_simulation(self, stage=stage, f_max=f_max, window=window)
+
+
+# --- diagnosis ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Diagnosis(Result):
+    """Condition indicators, mesh lines and sidebands of one signal (:func:`geardyn.analysis.diagnose.diagnose`).
+
+    Attributes
+    ----------
+    indicators : dict
+        Indicator name -> value [-] (or ``None`` when it cannot be computed; ``reasons`` says why).
+    reasons : dict
+        Indicator name -> why it is ``None`` (or how it was computed).
+    mesh_harmonics : list of dict
+        Per harmonic: ``harmonic``, ``frequency_Hz``, ``peak_Hz``, ``amplitude`` [signal unit],
+        ``noise_floor``, ``snr``.
+    sidebands : list of dict
+        Sideband families: spacing, count, amplitudes, SER, per harmonic and spacing.
+    sample_rate_Hz, duration_s : float
+    kind : str
+        What the signal is (acceleration, velocity, displacement, rotation, other).
+    integration : dict or None
+        The integration to displacement: cut-off, removed energy, valid interval, warning.
+    speed : dict or None
+        The measured speed (``speed_rpm``, ``speed_source``, ``speed_uncertainty_rpm``, profile).
+    displacement, rotation : dict or None
+        ``max_um``, ``peak_to_peak_um``, ``rms_um`` (or ``_urad``) of the displacement or rotation.
+    tsa : dict or None
+        Revolutions, points per revolution and interpolation of the time-synchronous average.
+    """
+
+    indicators: dict
+    reasons: dict
+    mesh_harmonics: list
+    sidebands: list
+    sample_rate_Hz: float
+    duration_s: float
+    kind: str
+    integration: dict | None = None
+    speed: dict | None = None
+    displacement: dict | None = None
+    rotation: dict | None = None
+    tsa: dict | None = None
+
+    def to_dict(self) -> dict:
+        """The CLI's JSON: ``speed_rpm``, ``speed_source``, ``speed_uncertainty_rpm`` first when measured."""
+        out = {}
+        if self.speed:
+            out.update({k: self.speed[k] for k in ("speed_rpm", "speed_source", "speed_uncertainty_rpm")})
+        out.update({f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                    if getattr(self, f.name) is not None or f.name == "integration"})
+        return out
 
 
 # --- finite-element check --------------------------------------------------------------------------

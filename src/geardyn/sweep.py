@@ -203,7 +203,7 @@ def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
     diag = diagnose(acc, sim.sample_rate_Hz, "acceleration", stage.pinion_speed / (2 * np.pi),
                     stage.geometry.pinion.teeth)
     for name in INDICATORS:
-        v = diag["indicators"].get(name)
+        v = diag.indicators.get(name)
         out[name] = np.nan if v is None else float(v)
     out["wall_time_s"] = time.perf_counter() - t0
     return out

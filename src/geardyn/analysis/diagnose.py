@@ -22,6 +22,7 @@ from geardyn.analysis.speed import (
     speed_from_tacho,
 )
 from geardyn.analysis.tsa import TSA, resampled_revolutions
+from geardyn.results import Diagnosis
 
 __all__ = [
     "KINDS",
@@ -211,9 +212,10 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
 
     Returns
     -------
-    dict with ``speed_rpm, speed_source, speed_uncertainty_rpm, speed`` (details), ``indicators``,
-    ``reasons`` (why an indicator is ``None``), ``mesh_harmonics``, ``sidebands`` (families),
-    ``displacement`` and ``integration``.
+    Diagnosis
+        ``to_dict()`` gives the CLI's JSON (``speed_rpm``, ``speed_source``, ``speed_uncertainty_rpm``,
+        ``speed``, ``indicators``, ``reasons``, ``mesh_harmonics``, ``sidebands``, ``displacement``,
+        ``integration``, ...).
     """
     x = np.asarray(x, dtype=float)
     if x.ndim != 1 or x.size < 16 or not np.all(np.isfinite(x)):
@@ -257,16 +259,12 @@ def diagnose(x, sample_rate: float, kind: str = "acceleration", shaft_frequency:
         values["ser"] = own[0]["ser"] if own else None
         if not own:
             reasons["ser"] = "no mesh harmonic above the noise floor"
-    out = {}
-    if speed_info:
-        out.update({k: speed_info[k] for k in ("speed_rpm", "speed_source", "speed_uncertainty_rpm")})
-        out["speed"] = speed_info
-    out.update({"indicators": values, "reasons": reasons, "mesh_harmonics": harm, "sidebands": sides})
-    out.update(_displacement_summary(x, sample_rate, kind, cutoff, shaft_frequency))
-    out.update({"sample_rate_Hz": float(sample_rate), "duration_s": float(duration), "kind": kind})
-    if tsa is not None:
-        out["tsa"] = {"revolutions": tsa.revolutions, "points": int(tsa.signal.size), "interpolation": interpolation}
-    return out
+    return Diagnosis(indicators=values, reasons=reasons, mesh_harmonics=harm, sidebands=sides,
+                     sample_rate_Hz=float(sample_rate), duration_s=float(duration), kind=kind,
+                     speed=speed_info or None,
+                     tsa=None if tsa is None else {"revolutions": tsa.revolutions, "points": int(tsa.signal.size),
+                                                   "interpolation": interpolation},
+                     **_displacement_summary(x, sample_rate, kind, cutoff, shaft_frequency))
 
 
 TSA_INDICATORS = ("fm0", "fm4", "m6a", "m8a", "na4", "na4_star", "nb4", "er", "ser")

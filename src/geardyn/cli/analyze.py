@@ -144,7 +144,7 @@ def _diagnose_file(path, channel, args, f_shaft, teeth, spacings, baselines, poi
         tach = tach_rec.samples
     out = diagnose(rec.samples, rec.sample_rate, kind, f_shaft, teeth, baseline_residuals=baselines, tach=tach,
                    pulses_per_revolution=args.ppr, speed_window=args.speed_window / 100, track=not args.no_tracking,
-                   spacings=spacings, points=points, interpolation=args.interpolation)
+                   spacings=spacings, points=points, interpolation=args.interpolation).to_dict()
     out["file"], out["channel"], out["unit"] = rec.source, rec.channel, rec.unit
     return rec, out
 
