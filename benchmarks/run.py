@@ -137,7 +137,7 @@ def bench_dynamics() -> dict:
 
     import geardyn
     from geardyn.dynamics.integrators import compile_model, first_order_eigenvalues, integrate, reference_rhs
-    from geardyn.dynamics.kernels import rhs_floor
+    from geardyn.dynamics.kernels import quiet_compile, rhs_floor
     from geardyn.dynamics.reduced import integrate_reduced, reduce_model
 
     with warnings.catch_warnings():
@@ -162,7 +162,8 @@ def bench_dynamics() -> dict:
         y = np.zeros(size)
         y[: size // 2] = 1e-9
         buffers = (np.empty(size), np.empty(len(model.meshes)), np.empty(len(model.meshes)))
-        rhs_floor(10, dt, y, *buffers, compiled)
+        with quiet_compile():
+            rhs_floor(10, dt, y, *buffers, compiled)
         n_steps = 100000
         return best_of(lambda: rhs_floor(n_steps, dt, y, *buffers, compiled), repeats=3) / n_steps
 

@@ -7,7 +7,7 @@ import pytest
 from dynamics_helpers import conservative
 
 from geardyn.dynamics.integrators import compile_model, integrate
-from geardyn.dynamics.kernels import evaluate
+from geardyn.dynamics.kernels import evaluate, quiet_compile
 from geardyn.dynamics.modes import modal_analysis
 from geardyn.errors import GeardynError, SolverError
 
@@ -71,7 +71,8 @@ def test_integrator_uses_the_modal_matrices(healthy_model):
         yp, ym = y0.copy(), y0.copy()
         yp[j] += h
         ym[j] -= h
-        J[:, j] = (evaluate(0.0, yp, cm)[0] - evaluate(0.0, ym, cm)[0]) / (2 * h)
+        with quiet_compile():
+            J[:, j] = (evaluate(0.0, yp, cm)[0] - evaluate(0.0, ym, cm)[0]) / (2 * h)
     K = model.mean_stiffness_matrix()
     np.testing.assert_allclose(J[n:, :n], -K / model.mass[:, None], rtol=1e-6, atol=1e-6 * np.abs(K).max())
     lam = np.linalg.eigvals(J)

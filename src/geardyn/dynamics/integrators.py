@@ -241,7 +241,8 @@ def integrate(model: DynamicModel, duration: float, sample_rate: float, *, trans
         if not sol.success or not np.all(np.isfinite(sol.y)):
             raise SolverError(f"{method}: {sol.message}")
         Q = sol.y[:n].T
-        D, F = kernels.mesh_outputs(t_eval, np.ascontiguousarray(sol.y.T), cm)
+        with kernels.quiet_compile():
+            D, F = kernels.mesh_outputs(t_eval, np.ascontiguousarray(sol.y.T), cm)
         y_end, h, steps = sol.y[:, -1], None, int(sol.nfev)
     wall = _time.perf_counter() - t0
     time = (np.arange(n_total) + 1) * dt_out
@@ -257,7 +258,8 @@ def run_chunked(run, y0, n_total, chunks, progress, dt_out):
     size = max(1, int(np.ceil(n_total / max(chunks, 1))))
     while done < n_total:
         k = min(size, n_total - done)
-        q, d, f, y, t, bad = run(y, t, k)
+        with kernels.quiet_compile():
+            q, d, f, y, t, bad = run(y, t, k)
         qs.append(q)
         ds.append(d)
         fs.append(f)

@@ -15,11 +15,14 @@ excitation comes from :mod:`geardyn.dynamics.excitation`.
 
 from __future__ import annotations
 
+import contextlib
+import warnings
 from collections import namedtuple
 
 import numba as nb
 import numpy as np
 from numba.core import types
+from numba.core.errors import NumbaIRAssumptionWarning
 from numba.extending import overload
 
 from geardyn.dynamics.excitation import FASTMATH, table_position, table_value, transmission_error
@@ -38,6 +41,20 @@ __all__ = [
     "rhs_floor",
     "rk4",
 ]
+
+@contextlib.contextmanager
+def quiet_compile():
+    """Run a kernel with Numba's pedantic SSA warning silenced, in this scope only.
+
+    Inlining the right-hand sides into RK4 and DOPRI (a quarter faster per step) makes Numba's
+    internal consistency check report inlined temporaries as out of scope when it compiles them
+    (``NumbaIRAssumptionWarning``, "an internal pedantic check"). The compiled code is checked
+    against an independent NumPy right-hand side and SciPy's DOP853 in the tests.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumbaIRAssumptionWarning)
+        yield
+
 
 MeshArrays = namedtuple("MeshArrays", [
     "dofs",        # (M, 12) int64: global DOF of each gradient entry
