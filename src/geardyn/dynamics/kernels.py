@@ -278,7 +278,7 @@ def _rhs_dispatch(t, y, dy, delta_out, force_out, model):
     return None
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def rhs_floor(n_steps, dt, y, dy, delta_out, force_out, model):
     """The right-hand-side calls of ``n_steps`` RK4 steps of size ``dt`` [s], at their four times,
     on a fixed state: the cost floor of :func:`rk4` (everything but the state updates)."""
@@ -291,7 +291,7 @@ def rhs_floor(n_steps, dt, y, dy, delta_out, force_out, model):
         t += dt
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def evaluate(t, y, model):
     """One right-hand-side evaluation: ``(dy, delta, force)`` at time ``t`` [s] and state ``y``."""
     nm = model.mesh.dofs.shape[0]
@@ -302,7 +302,7 @@ def evaluate(t, y, model):
     return dy, d, f
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath=FASTMATH)
 def mesh_outputs(t, Y, model):
     """Each mesh's DTE [m] and force [N] at the times ``t`` (S,) and states ``Y`` (S, N); shape (S, M) each."""
     nm = model.mesh.dofs.shape[0]
