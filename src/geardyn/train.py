@@ -228,6 +228,27 @@ class Train:
     def __repr__(self):
         return f"<Train '{self.title}': {len(self.stages)} stage(s)>"
 
+    def bodies_against_blanks(self, model) -> list[dict]:
+        """Per gear of ``model``: the mass and polar inertia used against its blank's (a solid disc from
+        the tip to the bore, :func:`geardyn.dynamics.model.half_inertia`), and its per-half supports."""
+        from geardyn.dynamics.model import half_inertia
+
+        rows = []
+        for st in self.stages:
+            geo = st.geometry
+            width = geo.half_face_width + (geo.relief_groove_width / 2 if geo.halves == 2 else 0.0)
+            for member, mat in (("pinion", st.pinion_material), ("gear", st.gear_material)):
+                gear = getattr(geo, member)
+                m_b, j_b, _ = half_inertia(mat, gear.pitch_radius, gear.bore_radius, width)
+                bodies = [b for b in model.bodies if b.name.startswith(f"{st.name}.{member}")]
+                rows.append({"gear": f"{st.name}.{member}", "halves": len(bodies),
+                             "mass_kg": sum(b.mass for b in bodies), "blank_mass_kg": m_b * geo.halves,
+                             "polar_inertia_kg_m2": sum(b.polar_inertia for b in bodies),
+                             "blank_polar_inertia_kg_m2": j_b * geo.halves,
+                             "support_stiffness_per_half_N_per_m": bodies[0].support_stiffness,
+                             "support_damping_per_half_Ns_per_m": bodies[0].support_damping})
+        return rows
+
     def dynamics_options(self, **overrides) -> DynamicsOptions:
         """The train's :class:`~geardyn.dynamics.build.DynamicsOptions`, with keyword overrides."""
         import dataclasses

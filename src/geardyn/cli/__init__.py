@@ -40,6 +40,8 @@ FLAGS = {
     "read_signal.sample_rate": "--fs",
     "speeds_rpm": "--speeds",
     "harmonics": "--harmonics",
+    "pitch_deviation": "--fpb-um",
+    "profile_deviation": "--ffa-um",
 }
 
 COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from geardyn.cli._common import positive_int, print_json, stage_of, title_prefix, write_figure
-from geardyn.errors import GeardynError
 
 
 def add_parser(subparsers) -> None:
@@ -23,53 +22,20 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from geardyn.dynamics.frf import iso_dynamic_factors, parse_range, speed_response
+    from geardyn.dynamics.frf import dynamic_factor_summary, iso_dynamic_factors, parse_range, speed_response
     from geardyn.dynamics.modes import damped_modal_analysis
     from geardyn.train import Train
 
     train = Train.from_case(args.case)
     stages = [s.index for s in train.stages] if args.stage is None else [stage_of(train, args.stage).index]
     speeds = parse_range(args.speeds)
-    if speeds.size == 0 or not np.all(speeds > 0):
-        raise GeardynError(f"--speeds {args.speeds}: every speed must be > 0 rpm")
-    for name, v in (("--fpb-um", args.fpb_um), ("--ffa-um", args.ffa_um)):
-        if v is not None and not v >= 0:
-            raise GeardynError(f"{name} {v:g}: a deviation >= 0 um")
     model = train.dynamic_model()
     modes = damped_modal_analysis(model)
     n0 = train.input_speed * 60 / (2 * np.pi)
     resp = speed_response(model, speeds, n0, harmonics=args.harmonics, modes=modes)
     iso = iso_dynamic_factors(train, speeds, None if args.fpb_um is None else args.fpb_um * 1e-6,
                               None if args.ffa_um is None else args.ffa_um * 1e-6)
-    out = {"case": train.title, "model_speed_rpm": n0, "harmonics": args.harmonics,
-           "speed_rpm": speeds.tolist(), "stages": []}
-    for s in stages:
-        i = resp.stages.index(s)
-        kv, factor = iso[s]
-        j = modes.mesh_mode(s)
-        st = train.stage(s)
-        n_mode = modes.frequency[j] / st.mesh_frequency * n0             # input speed at f_m = f_d
-        peak = int(np.argmax(resp.dynamic_factor[:, i]))
-        out["stages"].append({
-            "stage": s, "name": st.name, "static_mesh_force_N": float(resp.static_force[i]),
-            "dynamic_factor": resp.dynamic_factor[:, i].tolist(),
-            "contact_loss_predicted": resp.contact_loss()[:, i].tolist(),
-            "dte_fm_amplitude_um": (np.abs(resp.mesh_line_dte[:, i, 0]) * 1e6).tolist(),
-            "peak_dynamic_factor": float(resp.dynamic_factor[peak, i]), "peak_speed_rpm": float(speeds[peak]),
-            "mesh_mode": {"mode": j + 1, "frequency_Hz": float(modes.frequency[j]),
-                          "damping_ratio": float(modes.damping_ratio[j]),
-                          "mesh_energy_fraction": float(modes.energy_fraction("mesh", s)[j]),
-                          "input_speed_rpm_at_fm": float(n_mode)},
-            "iso": {"K_v": kv.K_v.tolist(), "n_E1_pinion_rpm": kv.resonance_speed_rpm,
-                    "n_E1_input_rpm": kv.resonance_speed_rpm * factor,
-                    "resonance_mesh_frequency_Hz": kv.resonance_mesh_frequency_Hz,
-                    "ratio_to_damped_mesh_mode": kv.resonance_mesh_frequency_Hz / float(modes.frequency[j]),
-                    "c_gamma_alpha_N_per_mm_um": kv.c_gamma_alpha_N_per_m2 / 1e9,
-                    "reduced_mass_kg_per_mm": kv.reduced_mass_kg_per_m / 1e3,
-                    "load_per_width_N_per_mm": kv.load_per_width_N_per_m / 1e3,
-                    "total_contact_ratio": kv.total_contact_ratio},
-        })
-    out["resonance_speeds"] = [r for r in resp.resonance_speeds if r["stage"] in stages]
+    out = dynamic_factor_summary(train, resp, modes, iso, stages)
     if args.plot:
         from geardyn.plotting import plot_dynamic_factor
 

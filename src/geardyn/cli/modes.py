@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-import warnings
-
 from geardyn.cli._common import positive_int, print_json, title_prefix, write_figure
-from geardyn.errors import GeardynWarning
 
 HARMONICS = 5
-#: Supports with a damping ratio at or above this are reported (critical damping, to round-off).
-CRITICAL = 1.0
 
 
 def add_parser(subparsers) -> None:
@@ -22,33 +17,12 @@ def add_parser(subparsers) -> None:
     pm.set_defaults(func=run)
 
 
-def body_table(train, model) -> list[dict]:
-    """Per gear: the mass and polar inertia used against its blank's, and its per-half supports."""
-    from geardyn.dynamics.model import half_inertia
-
-    rows = []
-    for st in train.stages:
-        geo = st.geometry
-        width = geo.half_face_width + (geo.relief_groove_width / 2 if geo.halves == 2 else 0.0)
-        for member, mat in (("pinion", st.pinion_material), ("gear", st.gear_material)):
-            gear = getattr(geo, member)
-            m_b, j_b, _ = half_inertia(mat, gear.pitch_radius, gear.bore_radius, width)
-            bodies = [b for b in model.bodies if b.name.startswith(f"{st.name}.{member}")]
-            m = sum(b.mass for b in bodies)
-            j = sum(b.polar_inertia for b in bodies)
-            rows.append({"gear": f"{st.name}.{member}", "halves": len(bodies), "mass_kg": m,
-                         "blank_mass_kg": m_b * geo.halves, "polar_inertia_kg_m2": j,
-                         "blank_polar_inertia_kg_m2": j_b * geo.halves,
-                         "support_stiffness_per_half_N_per_m": bodies[0].support_stiffness,
-                         "support_damping_per_half_Ns_per_m": bodies[0].support_damping})
-    return rows
-
-
 def run(args) -> int:
     from geardyn.dynamics.modes import (
         damped_modal_analysis,
+        mesh_harmonic_damped_modes,
         modal_analysis,
-        support_damping_ratios,
+        warn_overdamped_supports,
     )
     from geardyn.train import Train
 
@@ -57,30 +31,11 @@ def run(args) -> int:
     if args.undamped:
         return _run_undamped(args, train, model, modal_analysis(model))
     modes = damped_modal_analysis(model)
-    supports = support_damping_ratios(model)
-    over = [s for s in supports if s["damping_ratio"] >= CRITICAL * (1 - 1e-9)]
-    groups: dict = {}                    # one warning per gear and direction (its halves are alike)
-    for s in over:
-        gear = s["body"].removesuffix(".L").removesuffix(".R")
-        groups.setdefault((gear, s["direction"]), []).append(s)
-    for (gear, direction), items in groups.items():
-        zetas = sorted({round(x["damping_ratio"], 2) for x in items})
-        each = " (each half)" if len(items) > 1 else ""
-        warnings.warn(f"{gear}{each}: its {direction} support alone is at or above critical damping (zeta = "
-                      f"{', '.join(f'{z:.2f}' for z in zetas)}); the supports, not the mesh damping, set the "
-                      "damping of the modes it moves in", GeardynWarning, stacklevel=1)
+    supports = warn_overdamped_supports(model)
     rows = [modes.mode_dict(i) for i in range(len(modes))]
-    harmonics = []
-    for st in train.stages:
-        for h in range(1, HARMONICS + 1):
-            fh = h * st.mesh_frequency
-            j = modes.nearest_mesh_mode(fh, st.index)
-            harmonics.append({
-                "stage": st.name, "harmonic": h, "frequency_Hz": fh, "nearest_mode": j + 1,
-                "nearest_mode_Hz": float(modes.frequency[j]), "damping_ratio": float(modes.damping_ratio[j]),
-                "mesh_energy_fraction": float(modes.energy_fraction("mesh", st.index)[j]),
-                "picked_by": f"largest {st.name} mesh strain-energy fraction x modal amplification at the harmonic"})
-    bodies = body_table(train, model)
+    harmonics = mesh_harmonic_damped_modes(modes, {st.index: (st.name, st.mesh_frequency) for st in train.stages},
+                                           HARMONICS)
+    bodies = train.bodies_against_blanks(model)
     if args.plot:
         from geardyn.plotting import plot_campbell
 

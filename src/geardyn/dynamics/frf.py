@@ -40,6 +40,7 @@ __all__ = [
     "LinearisedModel",
     "NonlinearLines",
     "SpeedResponse",
+    "dynamic_factor_summary",
     "frequency_response",
     "harmonic_amplitude",
     "iso_dynamic_factors",
@@ -546,6 +547,9 @@ def iso_dynamic_factors(train, speeds_rpm, pitch_deviation: float | None = None,
     from geardyn.iso6336 import iso_dynamic_factor
 
     speeds = _check_positive(speeds_rpm, "speeds_rpm")
+    for name, value in (("pitch_deviation", pitch_deviation), ("profile_deviation", profile_deviation)):
+        if value is not None and not value >= 0:
+            raise FRFError(f"{name} = {value:g} m: a deviation must be >= 0", parameter=name)
     te = train.dynamics_options().te_amplitudes
     default = float(te[0]) if len(te) else 0.0
     fpb = default if pitch_deviation is None else pitch_deviation
@@ -557,6 +561,54 @@ def iso_dynamic_factors(train, speeds_rpm, pitch_deviation: float | None = None,
         res = iso_dynamic_factor(st.geometry, speeds * to_pinion, st.pinion_torque, fpb, ffa,
                                  density_pinion=st.pinion_material.density, density_gear=st.gear_material.density)
         out[st.index] = (res, 1 / to_pinion)
+    return out
+
+
+def dynamic_factor_summary(train, resp: SpeedResponse, modes, iso: dict, stages) -> dict:
+    """The JSON of ``geardyn frf``: per stage the dynamic factor against speed, the damped mesh mode,
+    the ISO 6336-1 K_v beside it, and the resonance speeds (units in the key names).
+
+    Parameters
+    ----------
+    train : geardyn.Train
+    resp : SpeedResponse
+        :func:`speed_response` of ``train``'s model.
+    modes : DampedModes
+    iso : dict
+        :func:`iso_dynamic_factors` of ``train``.
+    stages : sequence of int
+        Stage numbers to report.
+    """
+    speeds = resp.speed_rpm
+    n0 = train.input_speed * 60 / (2 * np.pi)
+    out = {"case": train.title, "model_speed_rpm": n0, "harmonics": resp.harmonics,
+           "speed_rpm": speeds.tolist(), "stages": []}
+    for s in stages:
+        i = resp.stages.index(s)
+        kv, factor = iso[s]
+        j = modes.mesh_mode(s)
+        st = train.stage(s)
+        peak = int(np.argmax(resp.dynamic_factor[:, i]))
+        out["stages"].append({
+            "stage": s, "name": st.name, "static_mesh_force_N": float(resp.static_force[i]),
+            "dynamic_factor": resp.dynamic_factor[:, i].tolist(),
+            "contact_loss_predicted": resp.contact_loss()[:, i].tolist(),
+            "dte_fm_amplitude_um": (np.abs(resp.mesh_line_dte[:, i, 0]) * 1e6).tolist(),
+            "peak_dynamic_factor": float(resp.dynamic_factor[peak, i]), "peak_speed_rpm": float(speeds[peak]),
+            "mesh_mode": {"mode": j + 1, "frequency_Hz": float(modes.frequency[j]),
+                          "damping_ratio": float(modes.damping_ratio[j]),
+                          "mesh_energy_fraction": float(modes.energy_fraction("mesh", s)[j]),
+                          "input_speed_rpm_at_fm": float(modes.frequency[j] / st.mesh_frequency * n0)},
+            "iso": {"K_v": kv.K_v.tolist(), "n_E1_pinion_rpm": kv.resonance_speed_rpm,
+                    "n_E1_input_rpm": kv.resonance_speed_rpm * factor,
+                    "resonance_mesh_frequency_Hz": kv.resonance_mesh_frequency_Hz,
+                    "ratio_to_damped_mesh_mode": kv.resonance_mesh_frequency_Hz / float(modes.frequency[j]),
+                    "c_gamma_alpha_N_per_mm_um": kv.c_gamma_alpha_N_per_m2 / 1e9,
+                    "reduced_mass_kg_per_mm": kv.reduced_mass_kg_per_m / 1e3,
+                    "load_per_width_N_per_mm": kv.load_per_width_N_per_m / 1e3,
+                    "total_contact_ratio": kv.total_contact_ratio},
+        })
+    out["resonance_speeds"] = [r for r in resp.resonance_speeds if r["stage"] in stages]
     return out
 
 

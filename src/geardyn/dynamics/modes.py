@@ -44,9 +44,11 @@ __all__ = [
     "damped_modal_analysis",
     "damped_modes",
     "element_stiffness",
+    "mesh_harmonic_damped_modes",
     "mesh_harmonic_modes",
     "modal_analysis",
     "support_damping_ratios",
+    "warn_overdamped_supports",
 ]
 
 
@@ -485,3 +487,61 @@ def support_damping_ratios(model: DynamicModel) -> list[dict]:
                 out.append({"body": b.name, "direction": direction, "damping_ratio": float(c / (2 * np.sqrt(k * m)))})
     return out
 
+
+
+#: Supports with a damping ratio at or above this are reported (critical damping, to round-off).
+CRITICAL_DAMPING = 1.0
+
+
+def warn_overdamped_supports(model: DynamicModel, threshold: float = CRITICAL_DAMPING) -> list[dict]:
+    """Warn (:class:`~geardyn.errors.GeardynWarning`) once per gear and direction whose support alone
+    is at or above ``threshold`` times critical damping; returns :func:`support_damping_ratios`.
+
+    Such supports, not the mesh damping, set the damping of the modes they move in (docs/theory.md §12).
+    """
+    import warnings
+
+    from geardyn.errors import GeardynWarning
+
+    supports = support_damping_ratios(model)
+    groups: dict = {}                    # one warning per gear and direction (its halves are alike)
+    for s in supports:
+        if s["damping_ratio"] >= threshold * (1 - 1e-9):
+            gear = s["body"].removesuffix(".L").removesuffix(".R")
+            groups.setdefault((gear, s["direction"]), []).append(s)
+    for (gear, direction), items in groups.items():
+        zetas = sorted({round(x["damping_ratio"], 2) for x in items})
+        each = " (each half)" if len(items) > 1 else ""
+        warnings.warn(f"{gear}{each}: its {direction} support alone is at or above critical damping (zeta = "
+                      f"{', '.join(f'{z:.2f}' for z in zetas)}); the supports, not the mesh damping, set the "
+                      "damping of the modes it moves in", GeardynWarning, stacklevel=2)
+    return supports
+
+
+def mesh_harmonic_damped_modes(modes: DampedModes, stages: dict[int, tuple[str, float]],
+                               harmonics: int = 5) -> list[dict]:
+    """The damped mode behind each of the first ``harmonics`` harmonics of each stage's mesh frequency.
+
+    Parameters
+    ----------
+    modes : DampedModes
+    stages : dict
+        Stage number -> (name, mesh frequency [Hz]).
+
+    Returns
+    -------
+    list of dict
+        ``stage``, ``harmonic``, ``frequency_Hz``, ``nearest_mode`` (1-based), ``nearest_mode_Hz``,
+        ``damping_ratio``, ``mesh_energy_fraction`` and how the mode was picked
+        (:meth:`DampedModes.nearest_mesh_mode`).
+    """
+    rows = []
+    for index, (name, fm) in stages.items():
+        for h in range(1, harmonics + 1):
+            j = modes.nearest_mesh_mode(h * fm, index)
+            rows.append({
+                "stage": name, "harmonic": h, "frequency_Hz": h * fm, "nearest_mode": j + 1,
+                "nearest_mode_Hz": float(modes.frequency[j]), "damping_ratio": float(modes.damping_ratio[j]),
+                "mesh_energy_fraction": float(modes.energy_fraction("mesh", index)[j]),
+                "picked_by": f"largest {name} mesh strain-energy fraction x modal amplification at the harmonic"})
+    return rows
