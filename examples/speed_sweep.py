@@ -1,4 +1,4 @@
-"""Nonlinear speed sweep beside the linear frequency response (issue 17, docs/theory.md §12).
+"""Nonlinear speed sweep beside the linear frequency response (issue 17, docs/theory.md §9).
 
 Steady runs of the nonlinear 48-DOF model (contact loss on) at a set of input speeds, on
 dask.distributed through ``geardyn sweep``'s machinery, set beside the linearised harmonic-balance

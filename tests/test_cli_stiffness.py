@@ -91,7 +91,7 @@ def test_console_script_exit_code_without_traceback(tmp_path):
 def test_paper_case_loads_with_corrections():
     case = load_case("paper")
     assert [s.name for s in case.stage] == ["stage1", "stage2"]
-    assert case.stage[0].pinion.relief_groove_radius_mm < 23.38  # MODEL.md §10.5 correction
+    assert case.stage[0].pinion.relief_groove_radius_mm < 23.38  # docs/theory.md §10 correction
 
 
 def test_stiffness_json_keys(capsys):
@@ -148,7 +148,7 @@ def test_statistics_do_not_depend_on_plot_and_describe_the_curve(tmp_path, capsy
 
 def test_groove_width_study_falls_with_width(capsys):
     # With the blank width fixed, a wider groove leaves less toothed width: the mean must fall
-    # (the seed's Table 1 rises; MODEL.md §3.4 explains why that is not reproducible).
+    # (the seed's Table 1 rises; docs/theory.md §10 explains why that is not reproducible).
     assert main(["stiffness", "paper", "--stage", "1", "--groove-widths", "0,5,10,15", "--json",
                  "--slices", "32", "--positions", "64"]) == 0
     rows = json.loads(capsys.readouterr().out)["rows"]

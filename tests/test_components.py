@@ -33,7 +33,7 @@ def seed_pair(z2):
 def test_cantilever_components_against_quadrature(z2, where):
     # The x-form (cumulative trapezoid on 2000 + 200 sections, then interpolation) against
     # adaptive quadrature of the angle form of Tian 2004 / Wu et al. 2008 plus the closed-form
-    # straight segment (MODEL.md §2.2-2.3): two independent formulations. The trapezoid error on
+    # straight segment (docs/theory.md §2): two independent formulations. The trapezoid error on
     # this grid is O(1e-6) relative; the bending lever vanishes near the tip, where the relative
     # error is largest (measured 1.4e-5). 1e-4 leaves margin but still catches any formula error
     # (a missing r_b or (1 + nu) factor changes a term by > 20 %).
@@ -66,14 +66,14 @@ def test_uniform_cantilever_closed_form():
 
 
 def test_linear_hertz_closed_form():
-    # MODEL.md §4.1 / §12: pi E / (4 (1 - nu^2)) = 1.778e11 N/m per m of contact for steel
+    # docs/theory.md §4: pi E / (4 (1 - nu^2)) = 1.778e11 N/m per m of contact for steel
     # (exact; the quoted value has 4 digits, hence 3e-4).
     assert hertz_stiffness_linear(1.0, E, NU) == pytest.approx(1.778e11, rel=3e-4)
     assert hertz_stiffness_linear(1.0, E, NU, E, NU) == pytest.approx(np.pi * E / (4 * (1 - NU**2)), rel=1e-14)
 
 
 def test_nonlinear_hertz_value():
-    # MODEL.md §4.2: the seed's stage-1 half, L = b / cos(beta_b) = 20.6 mm, F = 4257 N, gives
+    # docs/theory.md §4: the seed's stage-1 half, L = b / cos(beta_b) = 20.6 mm, F = 4257 N, gives
     # 1.23e9 N/m (3 significant digits quoted, hence 0.5 %).
     L = 20e-3 / np.cos(deg(14.0761))
     assert hertz_stiffness_nonlinear(L, 4256.7, E) == pytest.approx(1.23e9, rel=5e-3)
@@ -85,7 +85,7 @@ def test_nonlinear_hertz_value():
     (75, (6.946, 1.211, 5.809, 0.403)),
 ])
 def test_sainsot_coefficients_of_seed_gears(z, ref):
-    # Values from MODEL.md §3.3 (computed there from Sainsot et al. 2004 Table 1); printed to
+    # Values from docs/theory.md §3 (computed there from Sainsot et al. 2004 Table 1); printed to
     # 3 decimals, so half a unit is 5e-4 absolute.
     gear = GearGeometry(z, 2e-3, deg(20), deg(15), 20e-3, 20e-3)
     k = sainsot_coefficients(gear, warn=False)
@@ -107,7 +107,7 @@ def test_sainsot_warns_outside_fitted_range():
 
 def test_fillet_foundation_against_hand_evaluation():
     # One point evaluated by hand from the published formula (Sainsot 2004 eq. 12) with the
-    # coefficient values of MODEL.md §3.3 for the z = 60 gear at the pitch point. Rounded inputs
+    # coefficient values of docs/theory.md §3 for the z = 60 gear at the pitch point. Rounded inputs
     # (3 decimals) limit the agreement to ~1e-3 relative.
     pair = seed_pair(60)
     g = pair.gear
@@ -121,7 +121,7 @@ def test_fillet_foundation_against_hand_evaluation():
 
 
 def test_foundation_is_largest_compliance_for_seed_pinion():
-    # MODEL.md §5.6: with the bore close to the root, the fillet-foundation term dominates.
+    # docs/theory.md §3: with the bore close to the root, the fillet-foundation term dominates.
     pair = seed_pair(60)
     gear = pair.pinion
     prof = tooth_profile(gear)

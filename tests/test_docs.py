@@ -24,11 +24,78 @@ def console_examples():
             yield pytest.param(lines[0][2:], "\n".join(lines[1:]), id=f"{path.name}:{lines[0][10:50]}")
 
 
+def _is_stderr(line: str) -> bool:
+    """A console-example line that geardyn prints on stderr (a warning, or a written file)."""
+    return line.startswith(("geardyn: warning:", "wrote "))
+
+
 @pytest.mark.parametrize("command, expected", list(console_examples()))
 def test_console_example(command, expected, capsys):
+    # What a user sees: stdout exactly, and the stderr lines (warnings, "wrote FILE") exactly, in order.
     code = main(shlex.split(command)[1:])
     assert code == 0
-    assert capsys.readouterr().out.rstrip("\n") == expected
+    captured = capsys.readouterr()
+    lines = expected.split("\n") if expected else []
+    assert captured.out.rstrip("\n") == "\n".join(x for x in lines if not _is_stderr(x))
+    assert captured.err.rstrip("\n").split("\n") if captured.err else [] == [x for x in lines if _is_stderr(x)]
+
+
+def test_no_reference_to_a_missing_model_file():
+    # The model description is docs/theory.md. Citations of a separate model file that is not in the
+    # repository (the name is spelled in two parts so that this test does not find itself).
+    assert not (ROOT / ("MODEL" + ".md")).exists()
+    hits = [f"{path.relative_to(ROOT)}:{i}" for folder in ("src", "tests", "docs", "examples")
+            for path in sorted((ROOT / folder).rglob("*")) if path.suffix in (".py", ".md", ".toml")
+            for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+            if "MODEL" + ".md" in line]
+    hits += [f"README.md:{i}" for i, line in enumerate((ROOT / "README.md").read_text().splitlines(), 1)
+             if "MODEL" + ".md" in line]
+    assert hits == []
+
+
+def test_theory_sections_are_numbered_once_and_every_citation_exists():
+    text = (ROOT / "docs" / "theory.md").read_text()
+    numbers = [int(n) for n in re.findall(r"(?m)^## (\d+)\. ", text)]
+    assert numbers == list(range(1, len(numbers) + 1))          # no gap, no repeat
+    cited = set()
+    for folder in ("src", "tests", "docs", "examples"):
+        for path in (ROOT / folder).rglob("*"):
+            if path.suffix in (".py", ".md", ".toml"):
+                cited |= {int(n) for n in re.findall(r"theory\.md §(\d+)", path.read_text(encoding="utf-8"))}
+    assert cited and cited <= set(numbers)
+
+
+def _option_strings(parser, prefix="geardyn"):
+    """(command, option) for every option of every subcommand of ``parser``, recursively."""
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield f"{prefix} {name}", None
+                yield from _option_strings(sub, f"{prefix} {name}")
+        elif action.option_strings and action.dest != "help":
+            for option in action.option_strings:
+                yield prefix, option
+
+
+def test_cli_reference_covers_every_command_and_option():
+    from geardyn.cli import build_parser
+
+    text = (ROOT / "docs" / "cli.md").read_text()
+    sections = {m.group(1): m.group(0) for m in re.finditer(r"(?ms)^## `(geardyn [a-z-]+(?: [a-z-]+)?)[^`]*`\n.*?(?=^## |\Z)", text)}
+    missing = []
+    for command, option in _option_strings(build_parser()):
+        if command == "geardyn":
+            continue
+        if option is None:
+            if command not in sections and not any(s.startswith(command + " ") for s in sections):
+                missing.append(command)
+            continue
+        # the option must appear, as a whole word, in its own command's section
+        if not re.search(rf"(?<![\w-]){re.escape(option)}(?![\w-])", sections.get(command, "")):
+            missing.append(f"{command} {option}")
+    assert missing == []
 
 
 def test_readme_numbers_against_independent_references():

@@ -1,4 +1,4 @@
-"""Cracks, pits and their coupling in the mesh stiffness (MODEL.md §6-§7)."""
+"""Cracks, pits and their coupling in the mesh stiffness (docs/theory.md §6)."""
 
 import numpy as np
 import pytest
@@ -165,7 +165,7 @@ def test_lost_contact_slices_carry_no_load():
 
 
 def test_pit_crossing_matches_hand_estimate(stage1):
-    # MODEL.md §7.5: a pit of R = 0.3 mm on the pitch line removes contact from almost its full
+    # docs/theory.md §6: a pit of R = 0.3 mm on the pitch line removes contact from almost its full
     # width 2R when the inclined contact line passes its centre: ~2.1 % of one half's K_t, i.e.
     # ~1.05 % of the herringbone stage (only the left half is pitted). Tolerance 0.5 pp of the
     # half (the hand estimate neglects the section loss and the slice layout).
@@ -180,13 +180,13 @@ def test_pit_crossing_matches_hand_estimate(stage1):
 
 
 def test_crack_band_and_seed_coupling_cases(stage1):
-    # MODEL.md §6.3/§7.4 for the seed pinion: the crack band grows with p and reaches the tip at
+    # docs/theory.md §6 for the seed pinion: the crack band grows with p and reaches the tip at
     # p = 0.7; with the seed's pits on the pitch line the cases map 10 % -> 1, 30 % -> 2, 70 % -> 4.
     profile = stage1.pair_model().pinion.profile
     y = np.array([10e-3])
     tops = [RootCrack(p).band_top(profile, y, 20e-3)[0] for p in (0.1, 0.3, 0.5, 0.7)]
     assert np.all(np.diff(tops) > 0) and tops[-1] == pytest.approx(profile.x[-1])
-    assert tops[0] == pytest.approx(2.17e-3, abs=0.05e-3)     # MODEL.md: x_q = 2.17 mm at 10 %
+    assert tops[0] == pytest.approx(2.17e-3, abs=0.05e-3)     # docs/theory.md §6: x_q = 2.17 mm at 10 %
     cases = {p: coupling_case(ToothFault(crack=RootCrack(p), pitting="slight"), stage1.geometry, profile)
              for p in (0.1, 0.3, 0.7)}
     assert cases == {0.1: 1, 0.3: 2, 0.7: 4}
@@ -201,7 +201,7 @@ def test_crack_profiles_along_width():
 
 
 def test_seed_table3_orderings(stage1):
-    # Only the orderings the seed states (docs/theory.md §7 says why no value is asserted): pitting
+    # Only the orderings the seed states (docs/theory.md §6 says why no value is asserted): pitting
     # dominates at the slight (10 %) crack and the crack dominates at 70 %, for every pitting level,
     # at both instants t1 and t2.
     for instant in ("t1", "t2"):
@@ -240,7 +240,7 @@ def test_half_on_a_spur_gear_is_refused():
 
 
 def test_default_pit_layout():
-    # MODEL.md §7.1: row 1 on the pitch line, row 2 at x_P + 2.5 R, evenly along the width.
+    # docs/theory.md §6: row 1 on the pitch line, row 2 at x_P + 2.5 R, evenly along the width.
     pits = pitting_layout("severe", 2.5e-3, 20e-3)
     assert len(pits) == 12
     assert {round(p.height * 1e6) for p in pits} == {2500, 3500}

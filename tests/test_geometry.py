@@ -16,7 +16,7 @@ def seed_pair(z2):
     return PairGeometry(p, g)
 
 
-# Reference values: MODEL.md §1.6, computed independently of this code from the textbook
+# Reference values: docs/theory.md §1, computed independently of this code from the textbook
 # formulas (Niemann & Winter). The table prints 5-7 significant digits; half a unit in the last
 # printed digit is at most 6.1e-6 relative (0.82385), so 7e-6 relative is the tightest tolerance
 # the table's rounding allows.
@@ -45,7 +45,7 @@ def test_seed_geometry_table(z2, r2, rb2, ra2, rf2, a, g_alpha, eps_a, eps_g):
 
 
 def test_case_split_threshold_spur_and_helical():
-    # Closed form (MODEL.md §1.5): r_f < r_b  <=>  z < 2 (h_a* + c*) cos(beta) / (1 - cos(alpha_t)):
+    # Closed form (docs/theory.md §1): r_f < r_b  <=>  z < 2 (h_a* + c*) cos(beta) / (1 - cos(alpha_t)):
     # 41.45 for 20 deg spur teeth, 37.x for beta = 15 deg.
     spur = {z: GearGeometry(z, 2e-3, deg(20), 0.0, 10e-3, 5e-3).root_below_base for z in (41, 42)}
     assert spur == {41: True, 42: False}
@@ -67,7 +67,7 @@ def test_involute_profile_is_consistent():
 
 
 def test_contact_point_identity():
-    # MODEL.md §1.4: the force line crosses the centreline at r_b / cos(alpha_1); equivalently
+    # docs/theory.md §1: the force line crosses the centreline at r_b / cos(alpha_1); equivalently
     # X_c cos(alpha_1) - h_c sin(alpha_1) = r_b (exact).
     g = GearGeometry(25, 2e-3, deg(20), deg(15), 20e-3, 20e-3)
     u = np.linspace(0.2, g.tip_roll_angle, 20)

@@ -38,7 +38,7 @@ def test_energy_is_conserved(healthy_model):
 def test_statics(paper, healthy_model):
     # Constant stiffness and torque with all the damping: released from rest at q = 0, the response
     # settles on the direct solution of K q = F (up to the free rigid rotation), and each stage's
-    # static mesh force is T / (r_b cos(beta_b)), shared equally by the halves (docs/theory.md §9, 0.1 %).
+    # static mesh force is T / (r_b cos(beta_b)), shared equally by the halves (docs/theory.md §7, 0.1 %).
     model = healthy_model
     meshes = tuple(dataclasses.replace(m, stiffness_table=np.full(4, m.mean_stiffness), te_amplitudes=np.zeros(1))
                    for m in model.meshes)
@@ -54,7 +54,7 @@ def test_statics(paper, healthy_model):
         forces = out.force[-1, idx]
         assert forces.sum() == pytest.approx(expected, rel=1e-3)
         assert forces[0] == pytest.approx(forces[1], rel=1e-6)
-    assert expected == pytest.approx(20432, rel=1e-3)          # docs/theory.md §9, stage 2
+    assert expected == pytest.approx(20432, rel=1e-3)          # docs/theory.md §7, stage 2
 
 
 def test_integrator_uses_the_modal_matrices(healthy_model):

@@ -11,7 +11,7 @@ from geardyn.faults import RootCrack, ToothFault
 
 def test_symmetric_halves_have_no_net_axial_force(paper, healthy_model):
     # Identical halves of opposite hand: the axial mesh forces sin(beta_b) F_L and -sin(beta_b) F_R
-    # cancel on each herringbone body pair (< 1 % of one half's axial force, docs/theory.md §9). A crack
+    # cancel on each herringbone body pair (< 1 % of one half's axial force, docs/theory.md §7). A crack
     # on the left half breaks the symmetry.
     sin_b = np.sin(paper.stage(1).geometry.pair.base_helix_angle)
     out = integrate(healthy_model, 0.05, 20000.0, transient=0.05)
@@ -52,7 +52,7 @@ def test_friction_option(paper):
 
 
 def test_coupling_caps_do_not_change_the_mesh_response(paper):
-    # docs/theory.md §9: the left-right coupling stiffness is capped (1e11 N/m, 1e8 N m/rad) to keep
+    # docs/theory.md §7: the left-right coupling stiffness is capped (1e11 N/m, 1e8 N m/rad) to keep
     # the ODE tractable; raising the caps tenfold must leave the f_m line of the DTE within 2 %
     # (measured: 7e-6), although the RK4 step falls from 7.1 to 2.5 us.
     amplitudes = {}

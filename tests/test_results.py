@@ -15,7 +15,7 @@ def run(paper, faults=None, duration=0.8):
 def test_healthy_spectra(healthy_run):
     # Largest DTE lines at the mesh harmonics (within one bin). Stage 1: f_m and 2 f_m are the two
     # largest, and 3 f_m is among the top four; geardyn's 4 f_m (3000 Hz) is as large as 3 f_m
-    # because it sits on the broad, damped stage-1 mesh mode (3.9 kHz, zeta 0.24; docs/theory.md §12).
+    # because it sits on the broad, damped stage-1 mesh mode (3.9 kHz, zeta 0.24; docs/theory.md §9).
     f, a = healthy_run.spectrum("dte", 1)
     df = f[1] - f[0]
     peaks = [p[0] for p in largest_peaks(f, a, 4, f_min=1.0)]

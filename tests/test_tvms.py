@@ -17,7 +17,7 @@ def transverse_mean_per_unit_width(k):
 
 
 def test_iso_band_paper_stages(paper_train):
-    # MODEL.md §5.6: the potential-energy mean per unit face width of one half lies within +-15 %
+    # docs/theory.md §8: the potential-energy mean per unit face width of one half lies within +-15 %
     # of ISO 6336-1 c_gamma_alpha. ISO's empirical fit itself carries this order of scatter against
     # measurements, which is why the band is 15 % and not tighter.
     for stage in paper_train.stages:
@@ -36,7 +36,7 @@ def test_iso_band_spur_pairs(z1, z2, module):
 
 
 def gu_2015_shape(tau, eps_alpha, eps_beta, terms=400):
-    """Normalised helical TVMS of Gu, Velex, Sainsot & Bruyere 2015 (MODEL.md §12)."""
+    """Normalised helical TVMS of Gu, Velex, Sainsot & Bruyere 2015 (docs/theory.md §5)."""
     out = np.ones_like(tau)
     for k in range(1, terms):
         x = k * eps_alpha
@@ -47,7 +47,7 @@ def gu_2015_shape(tau, eps_alpha, eps_beta, terms=400):
 
 @pytest.mark.parametrize("stage_number", [1, 2])
 def test_helical_shape_matches_gu_2015(paper_train, stage_number):
-    # MODEL.md §12: min and max of K/mean of one helical half agree with the closed form of Gu et
+    # docs/theory.md §5: min and max of K/mean of one helical half agree with the closed form of Gu et
     # al. 2015 within +-1 % of the mean (the closed form is itself a fit of the spur shape).
     stage = paper_train.stage(stage_number)
     k = stage.mesh_stiffness(slices=128, positions=512)
@@ -124,7 +124,7 @@ def test_spur_double_contact_time():
 
 
 def test_herringbone_halves_and_normal_direction(paper_train):
-    # MODEL.md §5.3/§5.5: without stagger both halves are identical; the stage stiffness is their
+    # docs/theory.md §5: without stagger both halves are identical; the stage stiffness is their
     # sum; the normal stiffness is K_t / cos^2(beta_b) of the half computed on its own.
     stage = paper_train.stage(1)
     k = stage.mesh_stiffness(positions=128)
@@ -146,7 +146,7 @@ def test_stagger_shifts_the_right_half(paper_train):
 
 
 def test_nonlinear_hertz_is_pair_level_and_softer(paper_train):
-    # MODEL.md §4.2: the Wang-Howard Hertz term is ~3x softer than the linear one for this mesh,
+    # docs/theory.md §4: the Wang-Howard Hertz term is ~3x softer than the linear one for this mesh,
     # so the mesh is softer; evaluated per pair it does not drift with the slice count (a slice-wise
     # evaluation would grow as N^0.1: +15 % from 16 to 64 slices). Tolerance 0.5 % = the linear
     # model's own slice-convergence change.
@@ -159,7 +159,7 @@ def test_nonlinear_hertz_is_pair_level_and_softer(paper_train):
 
 
 def test_groove_hook_off_by_default_and_softens(paper_train):
-    # The k_af hook (MODEL.md §3.4) is off by default; a positive series compliance lowers k.
+    # The k_af hook (docs/theory.md §5) is off by default; a positive series compliance lowers k.
     stage = paper_train.stage(1)
     base = stage.mesh_stiffness(positions=64)
     soft = stage.mesh_stiffness(positions=64, options=StiffnessOptions(extra_foundation_compliance=1e-11))

@@ -210,7 +210,7 @@ class GearGeometry:
             / np.sin(self.transverse_pressure_angle) ** 2
         )
 
-    # --- base-circle / root-circle case split (MODEL.md §1.5) ---
+    # --- base-circle / root-circle case split (docs/theory.md §1) ---
     @cached_property
     def root_below_base(self) -> bool:
         """True for Case 1 (``r_f <= r_b``): a straight segment joins the base and root circles."""
@@ -248,7 +248,7 @@ class GearGeometry:
         """Half tooth thickness at the root section [m]."""
         return float(self.root_radius * np.sin(self.root_half_angle))
 
-    # --- the involute flank in Tian's angle parametrisation (MODEL.md §1.4) ---
+    # --- the involute flank in Tian's angle parametrisation (docs/theory.md §1) ---
     def half_thickness(self, alpha):
         """Half tooth thickness ``h(alpha) = r_b [sin(alpha) + (alpha_2 - alpha) cos(alpha)]`` [m].
 
@@ -264,7 +264,7 @@ class GearGeometry:
         return self.base_radius * (np.cos(alpha) - (a2 - alpha) * np.sin(alpha))
 
     def contact_angle(self, roll_angle):
-        """``alpha_1 = u - alpha_2`` for a contact at flank roll angle ``u`` [rad] (MODEL.md §1.4)."""
+        """``alpha_1 = u - alpha_2`` for a contact at flank roll angle ``u`` [rad] (docs/theory.md §1)."""
         return np.asarray(roll_angle) - self.half_tooth_angle_base
 
     def contact_position(self, roll_angle):
@@ -284,7 +284,7 @@ class PairGeometry:
 
     The contact position is the distance ``s`` [m] from the start of active contact ``A`` (gear tip
     circle on the line of action) along the transverse line of action; ``s`` runs over
-    ``[0, g_alpha]`` and advances by ``r_b1`` per radian of pinion rotation (MODEL.md §1.3).
+    ``[0, g_alpha]`` and advances by ``r_b1`` per radian of pinion rotation (docs/theory.md §1).
 
     Parameters
     ----------
@@ -462,7 +462,7 @@ class StageGeometry:
     """One gear stage: a spur, helical or herringbone (double-helical) pair.
 
     A herringbone gear is two helical halves of opposite hand on one blank with a relief
-    (tool-exit) groove between them; the seed paper calls these "miter gears". Both halves mesh
+    (tool-exit) groove between them; the reference study calls these "miter gears". Both halves mesh
     with the same tooth geometry; ``pair`` describes one half (face width ``b``).
 
     Parameters
@@ -572,7 +572,7 @@ class ToothProfile:
 
 
 def tooth_profile(gear: GearGeometry, n_involute: int = 2000, n_straight: int = 200) -> ToothProfile:
-    """Section grid of a healthy tooth for the potential-energy integrals (MODEL.md §1.4-§1.5).
+    """Section grid of a healthy tooth for the potential-energy integrals (docs/theory.md §1).
 
     Case 1 (root below base circle): a straight segment of constant half thickness
     ``r_b sin(alpha_2)`` from the root section ``X_r = r_f cos(alpha_3)`` to the base circle, then

@@ -61,5 +61,5 @@ class Material:
         return contact_modulus(self.youngs_modulus, self.poisson_ratio, other.youngs_modulus, other.poisson_ratio)
 
 
-#: Through-hardened gear steel; E is an assumption (the seed gives none, MODEL.md §5.6).
+#: Through-hardened gear steel; E is an assumption (the reference study gives none, docs/theory.md §10).
 STEEL = Material()

@@ -370,7 +370,7 @@ def plot_severity(rows: list[dict], levels: list[str]):
     return fig
 
 
-# --- modal and speed analysis (issue 17, docs/theory.md §12) ------------------------------------
+# --- modal and speed analysis (issue 17, docs/theory.md §9) ------------------------------------
 def plot_dynamic_factor(response, iso=None, stages=None):
     """Dynamic factor against input speed, one panel per stage, with the ISO 6336-1 K_v curve.
 

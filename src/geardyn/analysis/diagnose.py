@@ -398,7 +398,7 @@ def response_quantity(displacement, sample_rate: float, quantity: str, shaft_fre
 
 
 def comparison_table(labels, model_values, measured_values) -> list[dict]:
-    """The seed's Table 9 analog: model, measurement and error ``(model - measured) / measured`` [%]."""
+    """The reference study's Table 9 analog: model, measurement and error ``(model - measured) / measured`` [%]."""
     rows = []
     for label, m, e in zip(labels, model_values, measured_values):
         rows.append({"label": label, "model": float(m), "measured": float(e),

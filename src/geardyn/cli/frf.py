@@ -1,4 +1,4 @@
-"""``geardyn frf CASE``: linearised response and dynamic factor against input speed (docs/theory.md §12)."""
+"""``geardyn frf CASE``: linearised response and dynamic factor against input speed (docs/theory.md §9)."""
 
 from __future__ import annotations
 

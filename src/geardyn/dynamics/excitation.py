@@ -2,7 +2,7 @@
 
 Every consumer (the compiled right-hand sides of the full and the reduced model, the NumPy
 reference right-hand side, :class:`~geardyn.dynamics.model.Mesh` and the reduced model's output)
-calls these functions, so the excitation is written in one place (docs/theory.md §9):
+calls these functions, so the excitation is written in one place (docs/theory.md §7):
 
 * transmission error ``e(t) = e_m + sum_l e_l sin(l omega_m t + phi_l)`` [m] and its rate [m/s];
 * the TVMS table over one table period ``Phi`` of pinion angle, looked up at the pinion angle

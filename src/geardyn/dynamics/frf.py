@@ -1,4 +1,4 @@
-"""Frequency response of the train linearised about its static mesh deflection (docs/theory.md §12).
+"""Frequency response of the train linearised about its static mesh deflection (docs/theory.md §9).
 
 With ``delta_m = g_m^T q - e_m(t)`` and the mesh force ``F_m = k_m(t) delta_m + c_m d(delta_m)/dt``,
 write ``q = q_0 + q_1`` (``q_0`` the static solution with the mean stiffness ``k̄_m``),
@@ -14,7 +14,7 @@ its own frequency: one complex solve of ``(K̄ - omega^2 M + i omega C) Q = F`` 
 frequencies and speeds. The dynamic factor is the peak of the stage's total mesh force over time
 (all harmonics of all stages summed on their common period) over its static value. The products
 ``Δk delta_1`` that the nonlinear model keeps are second order: they shift the lines by a few
-per cent where the TVMS fluctuation is a few per cent (docs/theory.md §12).
+per cent where the TVMS fluctuation is a few per cent (docs/theory.md §9).
 
 References
 ----------
@@ -278,7 +278,7 @@ def frequency_response(model: DynamicModel | LinearisedModel, frequency) -> Freq
 # --- response against input speed ---------------------------------------------------------------
 @dataclass(frozen=True)
 class SpeedResponse:
-    """Steady response of the linearised train over input speed (docs/theory.md §12).
+    """Steady response of the linearised train over input speed (docs/theory.md §9).
 
     Attributes
     ----------
@@ -464,7 +464,7 @@ def speed_response(model: DynamicModel | LinearisedModel, speeds_rpm, model_spee
 
 @dataclass(frozen=True)
 class NonlinearLines:
-    """What a nonlinear speed sweep gives beside the FRF, per speed (docs/theory.md §12).
+    """What a nonlinear speed sweep gives beside the FRF, per speed (docs/theory.md §9).
 
     Attributes
     ----------

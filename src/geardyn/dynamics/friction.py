@@ -6,8 +6,8 @@
     f = b_1 + b_4 |SR| P_h \\log_{10}\\nu_0 + b_5 e^{-|SR| P_h \\log_{10}\\nu_0} + b_9 e^{S}
 
 The fit has fixed units: ``P_h`` [GPa], ``nu_0`` [mPa s = cP], ``V_e`` [m/s], ``R`` [m], ``S``
-[um]. The seed paper's Table 5 assigns the exponents to the wrong quantities and adds an ``S^c``
-factor; geardyn uses the published mapping (MODEL.md §8.1). At the pitch point ``SR = 0`` and
+[um]. The reference study's Table 5 assigns the exponents to the wrong quantities and adds an ``S^c``
+factor; geardyn uses the published mapping (docs/theory.md §7). At the pitch point ``SR = 0`` and
 ``mu = 0`` (a property of the fit).
 
 References
@@ -60,7 +60,7 @@ def xu_friction_coefficient(slide_roll_ratio, max_pressure_GPa, viscosity_cP, ro
 
 
 def mesh_kinematics(rho_pinion, rho_gear, pinion_speed, gear_speed):
-    """Rolling speeds, slide-to-roll ratio and entraining velocity at a contact (MODEL.md §8.1).
+    """Rolling speeds, slide-to-roll ratio and entraining velocity at a contact (docs/theory.md §7).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Time integration of ``M q'' + C q' + K q = F_ext - sum_m F_m g_m + Q_f`` (docs/theory.md §9).
+"""Time integration of ``M q'' + C q' + K q = F_ext - sum_m F_m g_m + Q_f`` (docs/theory.md §7).
 
 The whole time loop runs compiled (:mod:`geardyn.dynamics.kernels`, cached on disk): a fixed-step
 classical RK4 and an adaptive Dormand-Prince 5(4). The right-hand side uses the sparse structure of
@@ -141,7 +141,7 @@ def first_order_eigenvalues(model: DynamicModel) -> np.ndarray:
 
 
 def stable_step(model: DynamicModel, accuracy_fraction: float = 80.0, lam_max: float | None = None) -> float:
-    """Largest RK4 step [s]: ``0.8 * 2.83 / |lambda|_max`` and ``T_m / accuracy_fraction`` (docs/theory.md §9).
+    """Largest RK4 step [s]: ``0.8 * 2.83 / |lambda|_max`` and ``T_m / accuracy_fraction`` (docs/theory.md §7).
 
     ``lam_max`` [1/s] is the largest eigenvalue magnitude of the first-order system (computed from
     ``model`` when not given; the reduced model passes its own).

@@ -5,7 +5,7 @@ positional arguments:
 
 * :class:`MeshArrays`: every half mesh's gradient, TVMS table and excitation, shared by both models;
 * :class:`FullModel`: the physical model, ``M q'' + C q' + K q = F - sum_m F_m g_m + Q_f``
-  (docs/theory.md §9), with the structure as CSR matrices and each mesh as its 12 gradient entries;
+  (docs/theory.md §7), with the structure as CSR matrices and each mesh as its 12 gradient entries;
 * :class:`ReducedModel`: the modally reduced model of :mod:`geardyn.dynamics.reduced`.
 
 :func:`rhs` dispatches on the model's type at compile time (``numba.extending.overload``), so

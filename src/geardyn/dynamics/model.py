@@ -1,18 +1,18 @@
-"""Lumped-parameter model of a multi-stage gear train (MODEL.md §10.1-§10.7).
+"""Lumped-parameter model of a multi-stage gear train (docs/theory.md §7).
 
 Every helical half of a gear is a rigid body with six DOF ``(x, y, z, theta_x, theta_y,
 theta_z)`` in global coordinates: ``z`` along the parallel shafts, every ``theta_z`` about ``+z``
 (a vibratory rotation on top of the nominal one). A herringbone gear is two such bodies joined by
 the shaft and the relief-groove neck; a spur or helical gear is one body. A two-stage herringbone
-train therefore has 8 bodies and 48 DOF, the seed's model.
+train therefore has 8 bodies and 48 DOF, the reference study's model.
 
-Each half mesh enters through its gradient vector ``g`` (MODEL.md §10.3): the dynamic transmission
+Each half mesh enters through its gradient vector ``g`` (docs/theory.md §7): the dynamic transmission
 error is ``delta = g . q - e(t)``, the mesh force ``F = k(t) f(delta) + c_m d(delta)/dt`` acts as the
-generalised force ``-F g``, and the mesh stiffness matrix ``k g g^T`` is symmetric. The seed's
-hand-written equations have wrong terms (MODEL.md §10.4); the gradient form gets every sign and
+generalised force ``-F g``, and the mesh stiffness matrix ``k g g^T`` is symmetric. The reference study's
+hand-written equations have wrong terms (docs/theory.md §7); the gradient form gets every sign and
 trigonometric factor from the kinematics.
 
-Layout (ASSUMED, as the seed gives none): each stage's gear centre lies on ``+x`` from its pinion;
+Layout (ASSUMED, as the reference study gives none): each stage's gear centre lies on ``+x`` from its pinion;
 the stage-1 pinion turns about ``+z``; a pinion shares the shaft (and the sense of rotation) of the
 previous stage's gear.
 """
@@ -44,7 +44,7 @@ __all__ = [
 ]
 
 DOF_LABELS = ("x", "y", "z", "theta_x", "theta_y", "theta_z")
-#: Caps on the left-right coupling stiffness that keep the ODE tractable (MODEL.md §10.5, ASSUMED).
+#: Caps on the left-right coupling stiffness that keep the ODE tractable (docs/theory.md §7, ASSUMED).
 COUPLING_CAP_TRANSLATION = 1e11
 COUPLING_CAP_ROTATION = 1e8
 
@@ -125,8 +125,8 @@ class Mesh:
     backlash : float
         Half clearance ``b_c`` [m]; 0 for no backlash.
     friction_table : ndarray, shape (P, 12), optional
-        Friction generalised force per newton of mesh force over the table period (MODEL.md
-        §10.8), or ``None`` without friction.
+        Friction generalised force per newton of mesh force over the table period (docs/theory.md
+        §7, friction), or ``None`` without friction.
     stage : int
         1-based stage number; ``half`` 0 (left / only) or 1 (right).
     """
@@ -171,7 +171,7 @@ class Mesh:
 
 def half_inertia(material: Material, outer_radius: float, bore_radius: float, width: float,
                  mass: float | None = None) -> tuple[float, float, float]:
-    """Mass, polar and diametral inertia of a disc (MODEL.md §10.6).
+    """Mass, polar and diametral inertia of a disc (docs/theory.md §7).
 
     ``m = rho pi (r_o^2 - r_i^2) b`` unless ``mass`` is given; ``J = m (r_o^2 + r_i^2) / 2``,
     ``I_d = m (r_o^2 + r_i^2) / 4 + m b^2 / 12``.
@@ -187,7 +187,7 @@ def half_inertia(material: Material, outer_radius: float, bore_radius: float, wi
 
 def groove_coupling_stiffness(material: Material, neck_radius: float, length: float,
                               cap_scale: float = 1.0) -> np.ndarray:
-    """Stiffness of the shaft plus groove neck joining two halves, shape (6,) (MODEL.md §10.5).
+    """Stiffness of the shaft plus groove neck joining two halves, shape (6,) (docs/theory.md §7).
 
     A solid cylinder of radius ``r_g`` and length ``l_c`` (centre to centre of the halves):
     ``k_x = k_y = 12 E I / l^3``, ``k_z = E A / l``, ``k_theta_x = k_theta_y = E I / l``,
@@ -203,7 +203,7 @@ def groove_coupling_stiffness(material: Material, neck_radius: float, length: fl
 
 @dataclass(frozen=True)
 class LineOfActionFrame:
-    """The transverse line of action of a pair in the global frame (docs/theory.md §9).
+    """The transverse line of action of a pair in the global frame (docs/theory.md §7).
 
     Attributes
     ----------
@@ -233,7 +233,7 @@ def mesh_gradient(stage: StageGeometry, pinion_sign: int, axial_sign: int,
                   contact_point: str = "pitch") -> np.ndarray:
     """Gradient ``d delta / d q`` of one half mesh on (pinion DOF, gear DOF), shape (12,).
 
-    ``delta = n . (u_p - u_g) + theta_p . (r_p x n) - theta_g . (r_g x n)`` (MODEL.md §10.3), with
+    ``delta = n . (u_p - u_g) + theta_p . (r_p x n) - theta_g . (r_g x n)`` (docs/theory.md §7), with
     the transverse line of action ``t = sin(a_wt) e_c + s_p cos(a_wt) (e_z x e_c)``, the flank normal
     ``n = cos(beta_b) t + sigma sin(beta_b) e_z`` and the contact point at the working pitch point
     (``"pitch"``), the middle of the path of contact (``"mid_path"``) or each body's own base

@@ -4,7 +4,7 @@ Undamped (:func:`modal_analysis`): the generalised eigenproblem ``K_mean phi = o
 solved with :func:`scipy.linalg.eigh`. The train has one free rigid-body rotation (all
 ``theta_z`` free); it shows as a zero frequency and is flagged.
 
-Damped (:func:`damped_modal_analysis`, docs/theory.md §12): the eigenvalues ``lambda`` and complex
+Damped (:func:`damped_modal_analysis`, docs/theory.md §9): the eigenvalues ``lambda`` and complex
 shapes ``psi`` of the first-order system ``[[0, I], [-M^-1 K, -M^-1 C]]`` with the mean mesh
 stiffness and every damper (supports, couplings, shafts, meshes, the output load). Each root obeys
 the scalar quadratic ``m* lambda^2 + c* lambda + k* = 0`` with ``m* = psi^H M psi``,
@@ -380,7 +380,7 @@ def complex_modes(mass: np.ndarray, damping: np.ndarray, stiffness: np.ndarray):
 
 
 def damped_modes(mass, damping, stiffness, elements=None, dof_names=None, dof_stage=None) -> DampedModes:
-    """Damped modes of ``M q'' + C q' + K q = 0`` from its matrices (docs/theory.md §12).
+    """Damped modes of ``M q'' + C q' + K q = 0`` from its matrices (docs/theory.md §9).
 
     Parameters
     ----------
@@ -414,7 +414,7 @@ def damped_modes(mass, damping, stiffness, elements=None, dof_names=None, dof_st
 
 
 def damped_modal_analysis(model: DynamicModel) -> DampedModes:
-    """Damped modes of ``model``'s mean-stiffness system with all its dampers (docs/theory.md §12).
+    """Damped modes of ``model``'s mean-stiffness system with all its dampers (docs/theory.md §9).
 
     Parameters
     ----------

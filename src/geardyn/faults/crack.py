@@ -1,17 +1,17 @@
-"""Straight tooth-root crack (Tian 2004; Chen & Shao 2011; MODEL.md §6).
+"""Straight tooth-root crack (Tian 2004; Chen & Shao 2011; docs/theory.md §6).
 
 The crack starts on the loaded (tension) side where the profile meets the root circle, at half
 thickness ``h_c`` (the root section's), and runs straight into the tooth at angle ``upsilon`` to the
 centreline direction. Its tip lies ``h_q = h_c - q sin(upsilon)`` from the centreline. A crack level
 ``p`` is the crack length as a fraction of ``q_max = h_c / sin(upsilon)``, the path length to the
-centreline, so ``h_q = (1 - p) h_c`` whatever the angle (MODEL.md §6.1 resolves the seed's
+centreline, so ``h_q = (1 - p) h_c`` whatever the angle (docs/theory.md §6 resolves the reference study's
 ambiguous "q_max" this way).
 
 Section rule (Tian 2004; Chen & Shao 2011): every section whose healthy half thickness exceeds
 ``h_q`` keeps only ``h_q`` on the loaded side, ``A_x = (h_x + h_q) L``,
 ``I_x = (h_x + h_q)^3 L / 12``. The crack-affected band runs from the root up to the height where
 the profile's half thickness falls to ``h_q``. Along the face width each slice has its own crack
-length (Chen & Shao 2011 propagation profiles, MODEL.md §6.2).
+length (Chen & Shao 2011 propagation profiles, docs/theory.md §6).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from geardyn.geometry import ToothProfile
 
 __all__ = ["CRACK_LEVELS", "RootCrack"]
 
-#: The seed's four crack levels, as fractions of ``q_max``.
+#: The reference study's four crack levels, as fractions of ``q_max``.
 CRACK_LEVELS: dict[str, float] = {"slight": 0.1, "transitional": 0.3, "moderate": 0.5, "severe": 0.7}
 
 WidthProfile = Literal["uniform", "partial", "through"]
@@ -39,7 +39,7 @@ class RootCrack:
     Parameters
     ----------
     level : float
-        Crack length over ``q_max`` at ``y = 0`` [-], 0 to 1 (the seed's 10-70 % are 0.1-0.7).
+        Crack length over ``q_max`` at ``y = 0`` [-], 0 to 1 (the reference study's 10-70 % are 0.1-0.7).
     angle : float
         Crack angle ``upsilon`` to the tooth centreline direction [rad] (45 deg typical). With
         the level defined on ``q_max`` it does not change ``h_q``; it is kept for reporting and for

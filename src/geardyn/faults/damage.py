@@ -5,14 +5,14 @@ A :class:`ToothFault` says *what* is wrong with one tooth (a root crack, pits, o
 the loaded-side half thickness of every slice and section, and the height bands where a slice has
 lost contact. The stiffness code integrates those sections and knows nothing of cracks or pits.
 
-Coupling (MODEL.md §7.4): per slice and section the loaded-side half thickness is the smallest one
+Coupling (docs/theory.md §6): per slice and section the loaded-side half thickness is the smallest one
 any damage allows,
 
     h_L(x) = min(h_x, h_q [crack band], h_x - d_k [pit band k]),
 
-and contact is lost inside pit bands. This is the seed's rule that "the effective area and moment of
+and contact is lost inside pit bands. This is the reference study's rule that "the effective area and moment of
 inertia are determined by the dominant damage". It is continuous in every parameter, so the
-stiffness is continuous across the seed's four coupling cases; :func:`coupling_case` only names
+stiffness is continuous across the reference study's four coupling cases; :func:`coupling_case` only names
 which case a layout is in.
 """
 
@@ -43,7 +43,7 @@ __all__ = [
 
 Member = Literal["pinion", "gear"]
 
-#: The seed's four crack-pitting coupling cases (MODEL.md §7.4).
+#: The reference study's four crack-pitting coupling cases (docs/theory.md §6).
 COUPLING_CASES: dict[int, str] = {
     1: "crack does not affect pitting",
     2: "crack begins to affect pitting",
@@ -95,7 +95,7 @@ class ToothFault:
         Which halves the fault is on: ``(0,)`` left (or the only mesh), ``(1,)`` right, ``(0, 1)`` both.
     crack : RootCrack, optional
     pitting : str or sequence of Pit, optional
-        A seed level (``"slight"``, ``"transitional"``, ``"moderate"``, ``"severe"``) in the default
+        A reference-study level (``"slight"``, ``"transitional"``, ``"moderate"``, ``"severe"``) in the default
         layout of :func:`~geardyn.faults.pitting.pitting_layout`, or explicit pits.
     """
 
@@ -157,7 +157,7 @@ def _lowest_contact_height(stage: StageGeometry, member: Member, profile: ToothP
 
 
 def resolve_pits(fault: ToothFault, stage: StageGeometry, profile: ToothProfile | None = None) -> tuple[Pit, ...]:
-    """The fault's pits in physical coordinates (a seed level is laid out on the pitch line)."""
+    """The fault's pits in physical coordinates (a reference-study level is laid out on the pitch line)."""
     profile = _profile_for(stage, fault.member, profile)
     if isinstance(fault.pitting, str):
         return pitting_layout(fault.pitting, pitch_point_height(stage.pair, fault.member, profile),
@@ -209,7 +209,7 @@ def damaged_teeth(fault: ToothFault, stage: StageGeometry, slices: int,
 
 
 def coupling_case(fault: ToothFault, stage: StageGeometry, profile: ToothProfile | None = None) -> int | None:
-    """Which of the seed's four crack-pitting cases a fault is in (MODEL.md §7.4), or ``None``.
+    """Which of the reference study's four crack-pitting cases a fault is in (docs/theory.md §6), or ``None``.
 
     At each pit's centre slice, the crack *dominates* a pitted section when the section is inside
     the crack band (``h_x > h_q``) and ``h_q < h_x - d``:
@@ -267,7 +267,7 @@ def pit_engagement_angle(stage: StageGeometry, member: Member, tooth: int, pit: 
     """Pinion angle [rad] at which the contact line of ``tooth`` passes through a pit's centre.
 
     The slice at the pit's face-width position ``y_k`` has its contact at the pit's centre height
-    ``x_k``; this is the seed's instant "when the tooth engages" that pit. The angle lies within the
+    ``x_k``; this is the reference study's instant "when the tooth engages" that pit. The angle lies within the
     first revolution of the faulty gear (tooth ``n mod z`` meshes at mesh index ``n``).
 
     Parameters

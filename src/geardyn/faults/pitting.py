@@ -1,15 +1,15 @@
-"""Cylindrical surface pits on the loaded flank (Liang et al. 2016 idea; seed geometry; MODEL.md §7).
+"""Cylindrical surface pits on the loaded flank (Liang et al. 2016 idea; the reference study's geometry; docs/theory.md §6).
 
 A pit is a right circular cylinder with its axis normal to the flank: radius ``R``, depth ``d``
 (across the tooth thickness), centre at face-width position ``y_k`` and height ``x_k`` above the root
 along the centreline. Its footprint ``(x - x_k)^2 + (y - y_k)^2 <= R^2`` is projected onto the
-centreline plane (profile obliquity neglected, MODEL.md §7.1).
+centreline plane (profile obliquity neglected, docs/theory.md §6).
 
 In slice ``j`` the pit covers the heights ``|x - x_k| <= c_jk = sqrt(R^2 - (y_j - y_k)^2)``. There
 the loaded-side half thickness becomes ``h_x - d``, so the slice section is
-``A'_x = (h_x + h'_x) dy``, ``I'_x = (h_x + h'_x)^3 dy / 12`` (the seed's formulas, with ``L_x`` and
+``A'_x = (h_x + h'_x) dy``, ``I'_x = (h_x + h'_x)^3 dy / 12`` (the reference study's formulas, with ``L_x`` and
 ``dy`` both the slice width), and a contact falling inside the band is lost: that slice carries no
-load (MODEL.md §7.2). geardyn removes exactly the part of each slice's contact line that lies inside
+load (docs/theory.md §6). geardyn removes exactly the part of each slice's contact line that lies inside
 the footprint (a line-circle intersection), so the stiffness is continuous in the pit position.
 """
 
@@ -24,7 +24,7 @@ from geardyn.geometry import ToothProfile
 
 __all__ = ["PITTING_LEVELS", "Pit", "pit_footprints", "pit_loaded_half_thickness", "pitting_layout"]
 
-#: The seed's Table 2: level -> (number of pits, radius [m], depth [m]).
+#: The reference study's Table 2: level -> (number of pits, radius [m], depth [m]).
 PITTING_LEVELS: dict[str, tuple[int, float, float]] = {
     "slight": (3, 0.3e-3, 0.3e-3),
     "transitional": (6, 0.3e-3, 0.3e-3),
@@ -74,7 +74,7 @@ class Pit:
 
 
 def pitting_layout(level: str, pitch_height: float, face_width: float) -> tuple[Pit, ...]:
-    """The seed's pitting level as pits in the default layout (MODEL.md §7.1, ASSUMED).
+    """The reference study's pitting level as pits in the default layout (docs/theory.md §6, ASSUMED).
 
     Row 1 on the pitch line (``x_k = x_P``), row 2 at ``x_P + 2.5 R``; the ``n`` pits are evenly
     spaced along the face width at ``y_i = (i + 1/2) b / n`` and fill the rows alternately.

@@ -1,4 +1,4 @@
-"""Analytical against finite-element mesh stiffness of one transverse slice (the seed's Table 4 analog).
+"""Analytical against finite-element mesh stiffness of one transverse slice (the reference study's Table 4 analog).
 
 Both methods give each gear's tooth + body compliance per unit face width at the same ``K``
 contact positions on the path of contact; both add the same linear Hertz compliance and combine

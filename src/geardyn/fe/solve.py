@@ -230,7 +230,7 @@ def build_tooth_fe(gear: GearGeometry, material: Material, mesh_size: float = 0.
     mesh_size : float
         Element size on tooth 0 and its roots [m].
     crack_level : float
-        Root crack on tooth 0's loaded (right) side, as a fraction of ``q_max`` (MODEL.md §6.1):
+        Root crack on tooth 0's loaded (right) side, as a fraction of ``q_max`` (docs/theory.md §6):
         a straight seam from the root section's edge at angle ``crack_angle`` to the centreline
         direction, ``q = p h_c / sin(angle)`` long.
     far_size : float, optional
@@ -251,7 +251,7 @@ def build_tooth_fe(gear: GearGeometry, material: Material, mesh_size: float = 0.
     if crack_level > 0:
         # The crack starts on the loaded side's surface at the root-section height (inside the
         # fillet, which the potential-energy model ignores) and ends at the tip position of that
-        # model, h_q = (1 - p) h_c from the centreline (MODEL.md §6.1).
+        # model, h_q = (1 - p) h_c from the centreline (docs/theory.md §6).
         h_c, X_r = gear.root_half_thickness, gear.root_position
         seg = np.column_stack([outline, np.roll(outline, -1, axis=0)])
         hits = [(i, x0 + (X_r - y0) * (x1 - x0) / (y1 - y0)) for i, (x0, y0, x1, y1) in enumerate(seg)

@@ -107,7 +107,7 @@ class CrackSpec(_FaultSpec):
 
 
 class PittingSpec(_FaultSpec):
-    """``[[stage.fault]] kind = "pitting"``: a seed level or explicit pits."""
+    """``[[stage.fault]] kind = "pitting"``: a reference-study level or explicit pits."""
 
     kind: Literal["pitting"]
     level: Literal["slight", "transitional", "moderate", "severe"] | None = None

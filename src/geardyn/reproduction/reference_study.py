@@ -27,7 +27,7 @@ __all__ = [
 ]
 
 #: Table 1: relief-groove width [mm] -> (mean mesh stiffness [1e9 N/m], fluctuation [%]). Not
-#: reproducible (docs/theory.md §3.4): with the blank width fixed, a wider groove shortens both
+#: reproducible (docs/theory.md §5): with the blank width fixed, a wider groove shortens both
 #: toothed halves, so the stiffness must fall, not rise.
 SEED_TABLE1: dict[float, tuple[float, float]] = {0: (2.85, 14.2), 5: (2.92, 14.0), 10: (2.98, 13.8), 15: (3.05, 13.6)}
 
@@ -37,7 +37,7 @@ STAGE1_MEAN_STIFFNESS = 2.98
 #: Table 3, (crack level, pitting level) -> (pitting reduction, crack reduction, total coupling
 #: reduction, pitting influence ratio, crack influence ratio), all [%]. The ratios are
 #: Delta_P / Delta_T and Delta_C / Delta_T (they need not sum to 100 %), the last four rows use other
-#: crack reductions than the first twelve, and "severe" pitting is below "moderate" (docs/theory.md §7).
+#: crack reductions than the first twelve, and "severe" pitting is below "moderate" (docs/theory.md §6).
 SEED_TABLE3: dict[tuple[str, str], tuple[float, float, float, float, float]] = {
     ("slight", "slight"): (1.66, 0.35, 2.01, 82.59, 17.41),
     ("transitional", "slight"): (1.66, 1.34, 2.89, 57.44, 46.37),

@@ -3,7 +3,7 @@
 Runs the whole pipeline on the built-in ``paper`` case and writes ``report.html`` (one
 self-contained file: figures embedded as PNG data, readable offline) and ``results.json`` (every
 table as numbers). Each of the study's results stands beside geardyn's, with the difference and a
-sentence where they differ and why (docs/theory.md §11).
+sentence where they differ and why (docs/theory.md §10).
 
 The work is a list of named steps (:data:`STEPS`), each a small function of a :class:`_Run`; the
 HTML is one function per section. Nothing here changes global state: figures are plain
@@ -236,7 +236,7 @@ def _summary(r: dict, figures: dict) -> str:
 def _table1_section(r: dict, figures: dict) -> str:
     return ("<h2>Table 1 — relief-groove width</h2><p>Blank width fixed at 43 mm. A wider groove shortens both "
             "toothed halves, so the stiffness must fall; the study's rising values cannot come from this geometry "
-            "(docs/theory.md §11).</p>" + _table(
+            "(docs/theory.md §10).</p>" + _table(
                 ["L_t [mm]", "geardyn mean [10⁹ N/m]", "study mean [10⁹ N/m]", "difference [%]",
                  "geardyn fluct. [%]", "study fluct. [%]"],
                 [[x["groove_width_mm"], x["mean_N_per_m"] / 1e9, SEED_TABLE1[x["groove_width_mm"]][0],
@@ -307,7 +307,7 @@ def _response_section(r: dict, figures: dict) -> str:
             "transmission error (Table 7: half its peak-to-peak; Table 8: its largest deviation from the mean; "
             "the bodies' own y displacements are in <code>geardyn simulate --json</code>). The study's absolute "
             "amplitudes depend on damping, transmission error and supports it does not give, and its healthy static "
-            "deflection (−37 µm) is inconsistent with any stiffness here (docs/theory.md §11), so only the trends "
+            "deflection (−37 µm) is inconsistent with any stiffness here (docs/theory.md §10), so only the trends "
             "compare: growth with severity, stage 2 above stage 1.</p>" + _table(
                 ["level", "stage-1 amplitude [µm]", "study [µm]", "increase [%]", "stage-2 amplitude [µm]",
                  "study [µm]", "increase [%]"],

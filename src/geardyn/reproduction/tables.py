@@ -118,7 +118,7 @@ def _reference_pits(stage: Stage, fault: ToothFault):
 
 
 def fault_instants(stage: Stage, fault: ToothFault) -> tuple[float, float | None]:
-    """Pinion angles [rad] of the seed's instants t1 and t2 for a fault (MODEL.md §7.5).
+    """Pinion angles [rad] of the reference study's instants t1 and t2 for a fault (docs/theory.md §6).
 
     t1: the faulty tooth's contact passes through the first pit of row 1 (the pitch line); t2: the
     first pit of row 2. Without pits, the default 'slight' layout on the same tooth defines them.
@@ -169,11 +169,11 @@ def fault_reductions(stage: Stage, faults: Sequence[ToothFault], positions: int 
 
 def fault_table(stage: Stage, member: str = "pinion", tooth: int = 0, halves: tuple[int, ...] = (0,),
                 positions: int = 256, slices: int = 64, instant: str = "t1") -> list[FaultTableRow]:
-    """Seed Table 3 analog: 4 crack levels x 4 pitting levels on one tooth.
+    """Table 3 of the reference study, rebuilt: 4 crack levels x 4 pitting levels on one tooth.
 
     For each combination: the pitting-only, crack-only and coupled reductions at the same instant
     (``"t1"``, ``"t2"`` or ``"max"``, where ``"max"`` is the instant of the largest coupled drop), the
-    influence ratios ``Delta_P / Delta_T`` and ``Delta_C / Delta_T`` [%] (MODEL.md §7.5: not shares,
+    influence ratios ``Delta_P / Delta_T`` and ``Delta_C / Delta_T`` [%] (docs/theory.md §6: not shares,
     they may sum to more than 100 %), the coupling case, and the reference study's values beside.
     """
     if instant not in ("t1", "t2", "max"):

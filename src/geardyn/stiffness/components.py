@@ -11,7 +11,7 @@ for each mechanism (Yang & Lin 1987 [1]_, Tian 2004 [2]_, Chen & Shao 2011 [3]_)
     1/k_s = \\int_0^d \\frac{1.2 \\cos^2\\alpha_1}{G A_x} dx, \\quad
     1/k_a = \\int_0^d \\frac{\\sin^2\\alpha_1}{E A_x} dx
 
-(MODEL.md §2.1, the "x-form"). The lever can be written ``r_b - X cos(alpha_1)``; measured from
+(docs/theory.md §2, the "x-form"). The lever can be written ``r_b - X cos(alpha_1)``; measured from
 the root section it is ``a - x cos(alpha_1)`` with ``a = r_b - X_r cos(alpha_1)``, so the bending
 integral expands into three cumulative section integrals ``J_k = int x^k / I_x dx`` and the shear
 and axial ones into ``int 1 / A_x dx``. :func:`section_integrals` tabulates them once per tooth (or
@@ -131,8 +131,8 @@ def section_integrals(profile: ToothProfile, loaded_half_thickness=None) -> Sect
 
     A section of thickness ``h_x + h_L`` (``h_L`` = effective half thickness on the loaded side)
     has ``A_x = (h_x + h_L)`` and ``I_x = (h_x + h_L)^3 / 12`` per unit width. Healthy:
-    ``h_L = h_x``, so ``A_x = 2 h_x``, ``I_x = 2 h_x^3 / 3`` (MODEL.md §2.1). A root crack or a pit
-    lowers ``h_L`` (Tian 2004; Chen & Shao 2011; MODEL.md §6.1, §7.2, §7.4).
+    ``h_L = h_x``, so ``A_x = 2 h_x``, ``I_x = 2 h_x^3 / 3`` (docs/theory.md §2). A root crack or a pit
+    lowers ``h_L`` (Tian 2004; Chen & Shao 2011; docs/theory.md §6).
 
     Parameters
     ----------
@@ -194,7 +194,7 @@ def bending_compliance(gear, profile, integrals, roll_angle, youngs_modulus, fac
     """Bending compliance ``1/k_b`` of one tooth for a contact at flank roll angle ``u`` [m/N].
 
     ``1/k_b = [a^2 J_0 - 2 a cos(a_1) J_1 + cos^2(a_1) J_2] / (E L)`` with
-    ``a = r_b - X_r cos(alpha_1)``: the x-form of MODEL.md §2.1 (Yang & Lin 1987; Tian 2004)
+    ``a = r_b - X_r cos(alpha_1)``: the x-form of docs/theory.md §2 (Yang & Lin 1987; Tian 2004)
     expanded about the root section.
 
     Parameters
@@ -219,7 +219,7 @@ def bending_compliance(gear, profile, integrals, roll_angle, youngs_modulus, fac
 
 def shear_compliance(gear, profile, integrals, roll_angle, youngs_modulus, poisson_ratio, face_width=1.0,
                      rows=None):
-    """Shear compliance ``1/k_s = 1.2 cos^2(alpha_1) int dx / (G A_x)`` [m/N] (MODEL.md §2.1).
+    """Shear compliance ``1/k_s = 1.2 cos^2(alpha_1) int dx / (G A_x)`` [m/N] (docs/theory.md §2).
 
     Parameters as :func:`bending_compliance`, plus ``poisson_ratio`` [-] for ``G = E / (2 (1 + nu))``.
     """
@@ -228,7 +228,7 @@ def shear_compliance(gear, profile, integrals, roll_angle, youngs_modulus, poiss
 
 
 def axial_compliance(gear, profile, integrals, roll_angle, youngs_modulus, face_width=1.0, rows=None):
-    """Axial-compression compliance ``1/k_a = sin^2(alpha_1) int dx / (E A_x)`` [m/N] (MODEL.md §2.1)."""
+    """Axial-compression compliance ``1/k_a = sin^2(alpha_1) int dx / (E A_x)`` [m/N] (docs/theory.md §2)."""
     return cantilever_compliances(gear, profile, integrals, roll_angle, youngs_modulus, 0.0, face_width, rows)[2]
 
 
@@ -237,7 +237,7 @@ def sainsot_coefficients(gear: GearGeometry, warn: bool = True) -> dict[str, flo
 
     ``X*(h_fi, theta_f) = A / theta_f^2 + B h_fi^2 + C h_fi / theta_f + D / theta_f + E h_fi + F``
     with ``h_fi = r_f / r_int`` and ``theta_f`` the half tooth angle at the root circle
-    (MODEL.md §3.1-§3.2).
+    (docs/theory.md §3).
 
     Parameters
     ----------
@@ -278,7 +278,7 @@ def fillet_foundation_compliance(gear, roll_angle, youngs_modulus, face_width=1.
     ``1/k_f = cos^2(a_m) / (E L) [L* (u_f/S_f)^2 + M* u_f/S_f + P* (1 + Q* tan^2(a_m))]``
     with ``a_m = alpha_1``, ``u_f = r_b / cos(alpha_1) - r_f`` (distance along the centreline from
     the root circle to where the force line crosses it) and ``S_f = 2 r_f theta_f``
-    (MODEL.md §3.1; the seed omits ``L``).
+    (docs/theory.md §3; the reference study omits ``L``).
 
     Parameters
     ----------
@@ -307,7 +307,7 @@ def hertz_stiffness_linear(face_width, youngs_modulus_1, poisson_ratio_1, youngs
     """Load-independent Hertzian contact stiffness ``k_h = pi L E* / 2`` [N/m].
 
     ``1/E* = (1 - nu_1^2)/E_1 + (1 - nu_2^2)/E_2``; for one material this is
-    ``pi E L / (4 (1 - nu^2))`` (Yang & Lin 1987; MODEL.md §4.1).
+    ``pi E L / (4 (1 - nu^2))`` (Yang & Lin 1987; docs/theory.md §4).
 
     Parameters
     ----------
@@ -324,7 +324,7 @@ def hertz_stiffness_linear(face_width, youngs_modulus_1, poisson_ratio_1, youngs
 def hertz_stiffness_nonlinear(contact_length, normal_load, youngs_modulus):
     """Load-dependent Hertzian stiffness ``k_h = E^0.9 L^0.8 F^0.1 / 1.275`` [N/m].
 
-    FE-based fit of Wang & Howard 2004 for steel teeth of one material (MODEL.md §4.2; the seed's
+    FE-based fit of Wang & Howard 2004 for steel teeth of one material (docs/theory.md §4; the reference study's
     factor 2 and ``E*`` are dropped). It is not additive in ``L``: evaluate it per tooth pair.
 
     Parameters

@@ -2,9 +2,9 @@
 
 This is a second, independent formulation of the healthy-tooth integrals of
 :mod:`geardyn.stiffness.components`: the integrals are written in the involute parameter
-``alpha`` (Tian 2004 [1]_, Wu, Zuo & Parey 2008 [2]_, MODEL.md §2.2) and evaluated point by point
+``alpha`` (Tian 2004 [1]_, Wu, Zuo & Parey 2008 [2]_, docs/theory.md §2) and evaluated point by point
 with :func:`scipy.integrate.quad`; the straight segment below the base circle (Case 1) is added
-in closed form (MODEL.md §2.3). It is slow and healthy-only: it serves the tests and the benchmark
+in closed form (docs/theory.md §2). It is slow and healthy-only: it serves the tests and the benchmark
 baseline, not production.
 
 References

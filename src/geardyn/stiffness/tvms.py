@@ -1,18 +1,18 @@
 """Time-varying mesh stiffness of spur, helical and herringbone pairs by slicing.
 
 A tooth pair is a series connection of both teeth's bending, shear, axial-compression and
-fillet-foundation compliances and the Hertzian contact (MODEL.md §5.1; Chen & Shao 2011). A
+fillet-foundation compliances and the Hertzian contact (docs/theory.md §5; Chen & Shao 2011). A
 helical half of width ``b`` is cut into ``N`` thin transverse slices of width ``dy = b / N``; slice
 ``j`` at ``y_j = (j - 1/2) dy`` is a thin spur pair whose contact position is shifted along the
 transverse line of action by ``y_j tan(beta_b)`` (accumulated-integral slicing, Wan et al. 2015
-[1]_; MODEL.md §5.3):
+[1]_; docs/theory.md §5):
 
 .. math:: K_t(\\sigma) = \\sum_n \\sum_j \\hat k_{pair}(\\sigma - n p_{bt} - y_j \\tan\\beta_b)\\,\\Delta y
 
 ``K_t`` relates the transverse load to the transverse deflection; the stiffness along the flank
-normal (the dynamic model's direction) is ``K_n = K_t / cos^2(beta_b)`` (MODEL.md §5.3). A
+normal (the dynamic model's direction) is ``K_n = K_t / cos^2(beta_b)`` (docs/theory.md §5). A
 herringbone stage has two halves of opposite hand with ``y`` measured from the relief groove
-outward, so without stagger both halves have the same TVMS (MODEL.md §5.5).
+outward, so without stagger both halves have the same TVMS (docs/theory.md §5).
 
 Damaged teeth arrive as :class:`geardyn.faults.DamagedTooth`: the sections (per slice) and the
 contact bands a fault changes. This module integrates whatever sections it is given; it knows nothing of
@@ -76,16 +76,16 @@ class StiffnessOptions:
     Parameters
     ----------
     slices : int
-        Slices per helical half (or spur face) along the face width; MODEL.md §5.3 finds 100
+        Slices per helical half (or spur face) along the face width; docs/theory.md §5 finds 100
         sufficient, the mean converges well below 0.5 % from 32 on.
     hertz : {"linear", "nonlinear"}
-        Linear Hertz (default, MODEL.md §4.1) or the Wang-Howard load-dependent form evaluated per
-        tooth pair (§4.2), which needs the mesh load.
+        Linear Hertz (default, docs/theory.md §4) or the Wang-Howard load-dependent form evaluated per
+        tooth pair (docs/theory.md §4), which needs the mesh load.
     profile_nodes : int
-        Sections along the involute for the cantilever integrals (MODEL.md §2.4 asks >= 2000).
+        Sections along the involute for the cantilever integrals (docs/theory.md §2 asks >= 2000).
     extra_foundation_compliance : float
         Series compliance per unit face width added to every slice [m^2/N]: the hook for the
-        seed's "axial foundation stiffness" ``k_af`` (MODEL.md §3.4). Default 0 (off): no such
+        seed's "axial foundation stiffness" ``k_af`` (docs/theory.md §5). Default 0 (off): no such
         term exists in the published fillet-foundation literature.
     """
 
@@ -221,7 +221,7 @@ def half_mesh_stiffness(
     chunk: int = 2048,
     return_slices: bool = False,
 ) -> HalfMeshStiffness:
-    """Transverse TVMS of one helical half (MODEL.md §5.1-§5.3), vectorised over angles and slices.
+    """Transverse TVMS of one helical half (docs/theory.md §5), vectorised over angles and slices.
 
     Parameters
     ----------
@@ -352,7 +352,7 @@ def _lost_contact_fraction(model: PairModel, member: str, s, y_slice, dy, footpr
 
 
 def _slice_stiffness_nonlinear_hertz(compliance, width, model: PairModel, normal_load):
-    """Pair-level Wang-Howard Hertz with load sharing by one fixed-point step (MODEL.md §4.2).
+    """Pair-level Wang-Howard Hertz with load sharing by one fixed-point step (docs/theory.md §4).
 
     ``L`` is the pair's contact-line length ``sum(dy) / cos(beta_b)``; its Hertz stiffness is
     spread over the pair's slices per unit face width.
@@ -396,7 +396,7 @@ def stage_mesh_stiffness(
     stage_name: str = "",
     stage_index: int | None = None,
 ) -> MeshStiffness:
-    """Normal TVMS of a spur, helical or herringbone stage (MODEL.md §5.3-§5.5).
+    """Normal TVMS of a spur, helical or herringbone stage (docs/theory.md §5).
 
     Parameters
     ----------
