@@ -75,7 +75,7 @@ def test_invalid_messages_are_distinct():
 
 def test_missing_case_and_bad_stage(capsys):
     assert main(["stiffness", "no-such-case"]) == 2
-    assert "no case file or built-in case named 'no-such-case'" in capsys.readouterr().err
+    assert "no case file, built-in or example case named 'no-such-case'" in capsys.readouterr().err
     assert main(["stiffness", "paper", "--stage", "3"]) == 2
     assert "stage 3 does not exist" in capsys.readouterr().err
 

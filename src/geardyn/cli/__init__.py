@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 import warnings
 
-from geardyn.cli import analyze, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
+from geardyn.cli import analyze, cases, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
 from geardyn.cli._common import EXIT_USAGE, Parser
 from geardyn.errors import GeardynError
 
@@ -44,7 +44,7 @@ FLAGS = {
     "profile_deviation": "--ffa-um",
 }
 
-COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep)
+COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep, cases)
 
 
 def build_parser() -> Parser:
@@ -81,6 +81,9 @@ def main(argv=None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("once")
+            # Numba's first compile of the integrator (a fresh install, or a new source folder)
+            # reports its own internal IR checks as warnings: nothing a user can act on.
+            warnings.filterwarnings("ignore", message=r"(?s).*internal pedantic check")
             warnings.showwarning = _show_warning
             return args.func(args)
     except GeardynError as err:

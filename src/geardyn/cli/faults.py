@@ -12,7 +12,7 @@ def add_parser(sub) -> None:
     from geardyn.cli._common import Parser
 
     pf = sub.add_parser("faults", help="fault studies")
-    fsub = pf.add_subparsers(dest="faults_command", required=True, parser_class=Parser)
+    fsub = pf.add_subparsers(dest="faults_command", metavar="{table}", required=True, parser_class=Parser)
     pt = fsub.add_parser("table", help="crack x pitting reductions (the reference study's Table 3 analog)")
     pt.add_argument("case", help="case file (TOML) or built-in case name")
     pt.add_argument("--stage", type=positive_int, default=1, help="stage number (1)")

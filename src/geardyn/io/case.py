@@ -263,22 +263,26 @@ def builtin_cases() -> list[str]:
 
 
 def load_case(name_or_path: str | Path) -> Case:
-    """Load a case file by path, or a built-in case by name (e.g. ``"paper"``).
+    """Load a case file by path, or a built-in or example case by name (e.g. ``"paper"``, ``"spur-pair"``).
 
     Raises
     ------
     CaseError
         The file does not exist, is not TOML, or is invalid.
     """
+    from geardyn.io.catalogue import example_cases
+
     path = Path(name_or_path)
     if path.is_file():
         text, source = path.read_text(encoding="utf-8"), str(path)
     elif str(name_or_path) in builtin_cases():
         res = resources.files("geardyn") / "data" / "cases" / f"{name_or_path}.toml"
         text, source = res.read_text(encoding="utf-8"), f"built-in case '{name_or_path}'"
+    elif str(name_or_path) in (examples := example_cases()):
+        text, source = examples[str(name_or_path)].read_text(encoding="utf-8"), f"example case '{name_or_path}'"
     else:
-        raise CaseError(
-            f"no case file or built-in case named '{name_or_path}' (built-in: {', '.join(builtin_cases())})")
+        raise CaseError(f"no case file, built-in or example case named '{name_or_path}' (built-in: "
+                        f"{', '.join(builtin_cases())}; 'geardyn cases' lists the examples too)")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
