@@ -59,6 +59,8 @@ def test_case_new_validates_and_runs_stiffness(kind, stages, tmp_path, capsys):
 
 
 def test_case_new_needs_a_kind(capsys):
-    assert main(["case", "new"]) == 2
+    with pytest.raises(SystemExit) as exit_:
+        main(["case", "new"])
+    assert exit_.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and err[0].startswith("geardyn: error:") and "--help" in err[1]

@@ -37,7 +37,8 @@ def test_console_example(command, expected, capsys):
     captured = capsys.readouterr()
     lines = expected.split("\n") if expected else []
     assert captured.out.rstrip("\n") == "\n".join(x for x in lines if not _is_stderr(x))
-    assert captured.err.rstrip("\n").split("\n") if captured.err else [] == [x for x in lines if _is_stderr(x)]
+    err = captured.err.rstrip("\n").split("\n") if captured.err.strip() else []
+    assert err == [x for x in lines if _is_stderr(x)]
 
 
 def test_no_reference_to_a_missing_model_file():
@@ -83,7 +84,8 @@ def test_cli_reference_covers_every_command_and_option():
     from geardyn.cli import build_parser
 
     text = (ROOT / "docs" / "cli.md").read_text()
-    sections = {m.group(1): m.group(0) for m in re.finditer(r"(?ms)^## `(geardyn [a-z-]+(?: [a-z-]+)?)[^`]*`\n.*?(?=^## |\Z)", text)}
+    heading = r"(?ms)^## `(geardyn [a-z-]+(?: [a-z-]+)?)[^`]*`\n.*?(?=^## |\Z)"
+    sections = {m.group(1): m.group(0) for m in re.finditer(heading, text)}
     missing = []
     for command, option in _option_strings(build_parser()):
         if command == "geardyn":
@@ -153,10 +155,14 @@ def _update_examples():
 
         def rerun(match):
             command = match.group(1).split("\n")[0][2:]
-            out = io.StringIO()
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
+            out, err = io.StringIO(), io.StringIO()
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
                 main(shlex.split(command)[1:])
-            return f"```console\n$ {command}\n{out.getvalue()}```"
+            # what a user sees: the warnings (printed while computing), the output, the files written
+            lines = err.getvalue().splitlines()
+            warned = "".join(x + "\n" for x in lines if x.startswith("geardyn: warning:"))
+            wrote = "".join(x + "\n" for x in lines if x.startswith("wrote "))
+            return f"```console\n$ {command}\n{warned}{out.getvalue()}{wrote}```"
 
         new = re.sub(r"```console\n(.*?)```", rerun, text, flags=re.DOTALL)
         if new != text:

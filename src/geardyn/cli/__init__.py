@@ -81,9 +81,6 @@ def main(argv=None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("once")
-            # Numba's first compile of the integrator (a fresh install, or a new source folder)
-            # reports its own internal IR checks as warnings: nothing a user can act on.
-            warnings.filterwarnings("ignore", message=r"(?s).*internal pedantic check")
             warnings.showwarning = _show_warning
             return args.func(args)
     except GeardynError as err:

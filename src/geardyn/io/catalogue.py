@@ -142,7 +142,8 @@ def _gear(member: str, teeth: int, root_radius_mm: float, kind: str) -> str:
     text = f"[stage.{member}]\n" + _kv("teeth", teeth, "5-1000, not undercut")
     text += _kv("bore_radius_mm", bore, f"below the root radius ({root_radius_mm:.1f} mm here)")
     if kind == "herringbone":
-        text += _kv("relief_groove_radius_mm", round(0.5 * (bore + root_radius_mm)), "between the bore and the root radius")
+        text += _kv("relief_groove_radius_mm", round(0.5 * (bore + root_radius_mm)),
+                    "between the bore and the root radius")
     return text + """# profile_shift = 0.0           # x, -1 to 2
 # mass_kg = 1.0                 # default: from the geometry (a steel disc)
 # support_stiffness_N_per_m = 1e9   # bearing, x y z
@@ -188,7 +189,8 @@ def case_template(kind: Literal["spur", "helical", "herringbone"], stages: int =
                           title=f"{stages}-stage {kind} train (template)" if stages > 1 else f"{kind} pair (template)")
     for k in range(stages):
         zp, zg = _TEETH[k % len(_TEETH)]
-        text += f"\n[[stage]]\n" + _kv("name", f'"stage{k + 1}"') + _kv("kind", f'"{kind}"', "spur, helical or herringbone")
+        text += "\n[[stage]]\n" + _kv("name", f'"stage{k + 1}"')
+        text += _kv("kind", f'"{kind}"', "spur, helical or herringbone")
         text += _kv("normal_module_mm", f"{module:g}", "> 0") + _kv("normal_pressure_angle_deg", 20, "10-35")
         text += _kv("helix_angle_deg", f"{helix:g}", "0 for spur" if kind == "spur" else "> 0 to 45")
         text += _kv("face_width_mm", face, "both halves plus the groove" if kind == "herringbone" else "toothed width")
