@@ -67,7 +67,10 @@ def chromium():
     return None
 
 
-def test_report_loads_in_headless_chromium(report):
+@pytest.mark.parametrize("width", [800, 1400])
+def test_report_loads_in_headless_chromium(report, width):
+    # The page runs a script on load (report.py, _SCRIPT_TAIL) that writes what it measured into
+    # data- attributes of <body>; Chromium's --dump-dom returns the page after it ran.
     out, _ = report
     browser = chromium()
     if browser is None:
@@ -80,11 +83,39 @@ def test_report_loads_in_headless_chromium(report):
     proc = subprocess.run(
         [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         f"--user-data-dir={tempfile.mkdtemp()}", "--virtual-time-budget=5000", "--dump-dom", html.as_uri()],
+         f"--user-data-dir={tempfile.mkdtemp()}", f"--window-size={width},3000", "--virtual-time-budget=5000",
+         "--dump-dom", html.as_uri()],
         capture_output=True, text=True, timeout=120, check=False)
     dom = proc.stdout
     body = re.search(r"<body([^>]*)>", dom).group(1)
-    attrs = dict(re.findall(r'data-([\w-]+)="(\d+)"', body))
-    assert int(attrs["figures-total"]) >= 3
+    attrs = {k: int(v) for k, v in re.findall(r'data-([\w-]+)="(-?\d+)"', body)}
+    # the window size took effect: the layout viewport is the window less at most a scroll bar
+    assert width - 30 <= attrs["viewport"] <= width
+    assert attrs["figures-total"] >= 10           # a figure for every result (issue 14 asks for at least 9)
     assert attrs["figures-ok"] == attrs["figures-total"]          # every figure decoded, non-zero size
-    assert attrs["console-errors"] == "0"
+    assert attrs["figures-alt"] == attrs["figures-total"]         # every figure has alt text
+    assert attrs["overflow"] == 0                 # no figure, table or paragraph beyond the page's width
+    assert attrs["console-errors"] == 0
+
+
+def test_report_footer_and_units(report):
+    out, r = report
+    text = (out / "report.html").read_text()
+    footer = re.search(r"<footer>(.*?)</footer>", text, flags=re.DOTALL).group(1)
+    # the footer names the version, the date, the command and the case's hash, which is the sha256
+    # of the case file as `geardyn case show paper` prints it
+    import hashlib
+
+    from geardyn import __version__
+    from geardyn.io.catalogue import case_text
+
+    assert f"geardyn {__version__}" in footer and r["date"] in footer and "geardyn reproduce --quick" in footer
+    assert r["case_sha256"] == hashlib.sha256(case_text("paper").encode()).hexdigest() and r["case_sha256"] in footer
+    # every table header cell but labels and counts names its unit; micrometres are µm, never "um"
+    labels = {"result", "reference study", "geardyn", "note", "stage", "crack", "pitting", "case", "level", "mode",
+              "orders", "triangles", "step"}
+    for th in re.findall(r"<th>(.*?)</th>", text):
+        assert th in labels or re.search(r"\[.+\]", th), th
+    assert " um" not in re.sub(r"<img[^>]*>", "", text) and "[um]" not in text
+    # f_m of stage 2 is 312.5 Hz and is shown so
+    assert "<td>312.5</td>" in text

@@ -325,32 +325,42 @@ def plot_dte_responses(train, runs: dict, spacings=None):
     the spectra mark the mesh harmonics (dotted) and the sidebands at the faulty pinion's shaft
     frequency (dashed).
     """
-    fig, axes = new_figure(2, 2, figsize=(11, 6))
+    from matplotlib.lines import Line2D
+
+    fig, axes = new_figure(2, 2, figsize=(11, 6.4))
     for row, stage in zip(axes, (1, 2)):
         st = train.stage(stage)
         fm = st.mesh_frequency
         spacing = st.pinion_speed / (2 * np.pi) if spacings is None else spacings[stage - 1]
-        for label, run in (("healthy", runs["healthy"]), ("70 % + severe", runs[("70%", stage)])):
-            tt = run.time - run.time[0]
-            sel = tt < 8.0 / fm
-            row[0].plot(tt[sel] * 1e3, run.stage_dte(stage)[sel] * 1e6, lw=0.8, label=label)
+        healthy, faulty = runs["healthy"], runs[("70%", stage)]
+        # a legible window: 8 mesh periods around the faulty tooth's first passage in the record
+        tt = faulty.time - faulty.time[0]
+        i0 = int(np.argmax(np.abs(faulty.stage_dte(stage) - healthy.stage_dte(stage))))
+        start = min(max(0.0, tt[i0] - 3.0 / fm), max(0.0, tt[-1] - 8.0 / fm))
+        sel = (tt >= start) & (tt < start + 8.0 / fm)
+        for label, run in (("healthy", healthy), ("70 % crack + severe pitting", faulty)):
+            row[0].plot(tt[sel] * 1e3, run.stage_dte(stage)[sel] * 1e6, lw=0.9, label=label)
             f, a = run.spectrum("dte", stage)
             row[1].plot(f, a * 1e6, lw=0.6, label=label)
         for h in (1, 2, 3):
-            row[1].axvline(h * fm, color="k", ls=":", lw=0.8)
+            row[1].axvline(h * fm, color="k", ls=":", lw=0.9)
             for k in (1, 2, 3):
                 for sgn in (-1, 1):
-                    row[1].axvline(h * fm + sgn * k * spacing, color="C3", ls=(0, (6, 4)), lw=0.5)
+                    row[1].axvline(h * fm + sgn * k * spacing, color="C3", ls=(0, (5, 3)), lw=0.6)
         row[1].set_xlim(0.5 * fm, 3.3 * fm)
         row[1].set_yscale("log")
         row[1].set_ylim(1e-6, 5)
-        row[0].set_title(f"stage {stage}: DTE, fault on the stage-{stage} pinion (8 mesh periods)")
-        row[1].set_title(f"stage {stage}: spectrum (dotted: harmonics, dashed: sidebands)")
+        row[0].set_title(f"stage {stage}: DTE around the faulty stage-{stage} pinion tooth", fontsize="medium")
+        row[1].set_title(f"stage {stage}: DTE spectrum", fontsize="medium")
         row[0].set_xlabel("time after the transient [ms]")
         row[0].set_ylabel(f"DTE [{UM}]")
         row[1].set_xlabel("frequency [Hz]")
         row[1].set_ylabel(f"amplitude [{UM}]")
-        row[0].legend(fontsize="x-small")
+        row[0].legend(fontsize="x-small", loc="upper right")
+        handles = row[1].get_legend_handles_labels()[0] + [
+            Line2D([], [], color="k", ls=":", lw=0.9, label="mesh harmonics h f$_m$"),
+            Line2D([], [], color="C3", ls=(0, (5, 3)), lw=0.6, label=f"sidebands h f$_m$ ± k {spacing:.3g} Hz")]
+        row[1].legend(handles=handles, fontsize="x-small", loc="lower right", framealpha=0.9)
     return fig
 
 
@@ -492,4 +502,114 @@ def plot_damped_modes(modes, f_max: float | None = None):
     ax.set_xlabel("undamped frequency [Hz]")
     ax.set_ylabel("damping ratio [-]")
     ax.set_title("damped modes (above the dashed line: non-oscillating)", fontsize="small")
+    return fig
+
+
+# --- report figures (geardyn reproduce) -----------------------------------------------------------
+def plot_groove_width(rows: list[dict], reference: dict):
+    """Table 1 trend: mean stiffness and fluctuation against the relief-groove width.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :class:`geardyn.results.GrooveWidthRow` dicts (``groove_width_mm``, ``mean_N_per_m``,
+        ``fluctuation_percent``).
+    reference : dict
+        ``{groove width [mm]: (mean [10^9 N/m], fluctuation [%])}`` of the reference study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = new_figure(1, 2, figsize=(9, 3.3))
+    w = [r["groove_width_mm"] for r in rows]
+    a1, a2 = axes[0]
+    a1.plot(w, [r["mean_N_per_m"] / 1e9 for r in rows], "o-", label="geardyn")
+    a1.plot(w, [reference[x][0] for x in w], "s--", label="reference study")
+    a1.set_ylim(0, None)
+    a1.set_xlabel("relief-groove width L$_t$ [mm]")
+    a1.set_ylabel("mean mesh stiffness [10$^9$ N/m]")
+    a1.set_title("mean (blank width fixed at 43 mm)", fontsize="small")
+    a2.plot(w, [r["fluctuation_percent"] for r in rows], "o-", label="geardyn")
+    a2.plot(w, [reference[x][1] for x in w], "s--", label="reference study")
+    a2.set_ylim(0, None)
+    a2.set_xlabel("relief-groove width L$_t$ [mm]")
+    a2.set_ylabel("fluctuation (max − min)/mean [%]")
+    a2.set_title("fluctuation", fontsize="small")
+    a1.legend(fontsize="small")
+    return fig
+
+
+def plot_iso_comparison(rows: list[dict]):
+    """Potential-energy mean mesh stiffness beside ISO 6336-1's, per stage, with their ratio.
+
+    ``rows`` are the report's ``iso`` rows (``stage``, ``mean_N_per_m``, ``min_N_per_m``,
+    ``max_N_per_m``, ``iso_mesh_stiffness_N_per_m``, ``pe_to_iso_ratio``).
+    """
+    fig, axes = new_figure(figsize=(7, 3.6))
+    ax = axes[0, 0]
+    x = np.arange(len(rows))
+    pe = np.array([r["mean_N_per_m"] for r in rows]) / 1e9
+    lo = pe - np.array([r["min_N_per_m"] for r in rows]) / 1e9
+    hi = np.array([r["max_N_per_m"] for r in rows]) / 1e9 - pe
+    iso = np.array([r["iso_mesh_stiffness_N_per_m"] for r in rows]) / 1e9
+    ax.bar(x - 0.18, pe, 0.36, yerr=[lo, hi], capsize=4, label="potential energy (mean, min–max)")
+    ax.bar(x + 0.18, iso, 0.36, label="ISO 6336-1 c$_{γα}$ (as a normal stiffness)")
+    ax.bar(x + 0.18, iso * 0.15, 0.36, bottom=iso * 0.85, fill=False, hatch="//", edgecolor="0.4", lw=0,
+           label="ISO ± 15 %")
+    for i, r in enumerate(rows):
+        ax.annotate(f"PE/ISO {r['pe_to_iso_ratio']:.3f}\n(per unit width)", (i, max(pe[i] + hi[i], iso[i] * 1.15)),
+                    ha="center", va="bottom", fontsize="x-small", xytext=(0, 3), textcoords="offset points")
+    ax.set_xticks(x, [r["stage"] for r in rows])
+    ax.set_ylim(0, 1.3 * max(iso.max() * 1.15, (pe + hi).max()))
+    ax.set_ylabel("mesh stiffness [10$^9$ N/m]")
+    ax.set_title("mean mesh stiffness: potential energy against ISO 6336-1", fontsize="small")
+    fig.legend(fontsize="x-small", loc="outside lower center", ncol=3)
+    return fig
+
+
+def plot_fault_table(rows: list[dict], key: str = "coupled_reduction_percent"):
+    """Table 3 as two heat maps (crack level x pitting level): geardyn and the reference study.
+
+    ``rows`` are :class:`geardyn.results.FaultTableRow` dicts; ``key`` the reduction shown [%]
+    (its ``seed_`` twin is the reference study's value).
+    """
+    cracks = list(dict.fromkeys(r["crack"] for r in rows))
+    pits = list(dict.fromkeys(r["pitting"] for r in rows))
+    grid = {name: np.full((len(cracks), len(pits)), np.nan) for name in ("geardyn", "study")}
+    for r in rows:
+        i, j = cracks.index(r["crack"]), pits.index(r["pitting"])
+        grid["geardyn"][i, j] = r[key]
+        grid["study"][i, j] = r["seed_" + key]
+    vmax = max(np.nanmax(g) for g in grid.values())
+    fig, axes = new_figure(1, 2, figsize=(9, 3.8))
+    for ax, (name, title) in zip(axes[0], (("geardyn", "geardyn (at t1)"), ("study", "reference study"))):
+        im = ax.imshow(grid[name], cmap="viridis", vmin=0, vmax=vmax, origin="lower")
+        for i in range(len(cracks)):
+            for j in range(len(pits)):
+                v = grid[name][i, j]
+                ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize="small",
+                        color="w" if v < 0.6 * vmax else "k")
+        ax.set_xticks(range(len(pits)), pits, rotation=20)
+        ax.set_yticks(range(len(cracks)), cracks)
+        ax.set_xlabel("pitting level")
+        ax.set_ylabel("crack level")
+        ax.set_title(title, fontsize="small")
+    fig.colorbar(im, ax=axes[0].tolist(), label="coupled stiffness reduction [%]", shrink=0.9)
+    return fig
+
+
+def plot_table9(rows: list[dict]):
+    """Table 9 as grouped bars: geardyn's stage-2 maximum displacement beside the study's theory and test."""
+    fig, axes = new_figure(figsize=(7, 3.4))
+    ax = axes[0, 0]
+    x = np.arange(len(rows))
+    for k, (key, label) in enumerate((("model_um", "geardyn"), ("seed_theoretical_um", "reference study, theory"),
+                                      ("seed_experimental_um", "reference study, experiment"))):
+        ax.bar(x + (k - 1) * 0.27, [r[key] for r in rows], 0.27, label=label)
+    ax.set_xticks(x, [r["level"] for r in rows])
+    ax.set_xlabel("crack-pitting coupling level")
+    ax.set_ylabel(f"stage-2 maximum displacement [{UM}]")
+    ax.set_title("model against the study's experiment (Table 9 analog)", fontsize="small")
+    ax.legend(fontsize="x-small")
     return fig

@@ -13,6 +13,8 @@ matplotlib ``Figure`` objects and warnings are silenced only inside :func:`repro
 from __future__ import annotations
 
 import base64
+import datetime
+import hashlib
 import html
 import io
 import json
@@ -64,7 +66,7 @@ class _Run:
 
 def _png(fig) -> str:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
+    fig.savefig(buf, format="png", dpi=100)
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
@@ -73,6 +75,9 @@ def _table1(run: _Run) -> None:
     rows = groove_width_study(run.train.stage(1), [0, 5, 10, 15], slices=run.cfg["slices"],
                               positions=run.cfg["positions"])
     run.results["table1"] = {"stage": "stage1", "rows": [r.to_dict() for r in rows]}
+    from geardyn.plotting import plot_groove_width
+
+    run.figures["table1"] = _png(plot_groove_width(run.results["table1"]["rows"], SEED_TABLE1))
 
 
 def _iso(run: _Run) -> None:
@@ -82,6 +87,9 @@ def _iso(run: _Run) -> None:
         rows.append({"stage": st.name, "mean_N_per_m": k.mean, "min_N_per_m": k.min, "max_N_per_m": k.max,
                      "fluctuation_percent": k.fluctuation_percent, **iso_comparison(st, k).to_dict()})
     run.results["iso"] = rows
+    from geardyn.plotting import plot_iso_comparison
+
+    run.figures["iso"] = _png(plot_iso_comparison(rows))
 
 
 def _table3(run: _Run) -> None:
@@ -90,6 +98,9 @@ def _table3(run: _Run) -> None:
         "stage": "stage1", "instant": "t1",
         "rows": [r.to_dict() for r in fault_table(run.train.stage(1), instant="t1", **kw)],
         "rows_max": [r.to_dict() for r in fault_table(run.train.stage(1), instant="max", **kw)]}
+    from geardyn.plotting import plot_fault_table
+
+    run.figures["table3"] = _png(plot_fault_table(run.results["table3"]["rows"]))
 
 
 def _tvms_figure(run: _Run) -> None:
@@ -109,7 +120,36 @@ def _table4(run: _Run) -> None:
         r = fe_check(transverse_slice(st.geometry.pinion), transverse_slice(st.geometry.gear), st.pinion_material,
                      st.geometry.half_face_width, run.cfg["fe_positions"], run.cfg["fe_mesh"], crack_level=0.5)
         rows.append({"stage": st.name, **r.summary()})
+        run.figures[f"fe_{st.name}"] = _png(r.plot(st.name))
     run.results["table4"] = {"rows": rows, "seed": SEED_TABLE4}
+
+
+def _modes(run: _Run) -> None:
+    from geardyn.dynamics.frf import iso_dynamic_factors, speed_response
+    from geardyn.dynamics.modes import damped_modal_analysis, modal_analysis
+    from geardyn.plotting import plot_campbell, plot_dynamic_factor
+
+    model = run.train.dynamic_model()
+    damped = damped_modal_analysis(model)
+    run.figures["campbell"] = _png(plot_campbell(run.train, modal_analysis(model), damped=damped))
+    rows = []
+    for st in run.train.stages:
+        frac = damped.energy_fraction("mesh", st.index)
+        for j in np.nonzero((frac >= 0.15) & damped.oscillating & ~damped.rigid)[0]:
+            rows.append({"stage": st.name, "mode": int(j + 1), "damped_frequency_Hz": float(damped.frequency[j]),
+                         "damping_ratio": float(damped.damping_ratio[j]), "mesh_energy_fraction": float(frac[j])})
+    run.results["modes"] = rows
+    n0 = run.train.input_speed * 60 / (2 * np.pi)
+    speeds = np.linspace(200.0, 12000.0, 237)
+    resp = speed_response(model, speeds, n0, modes=damped)
+    iso = iso_dynamic_factors(run.train, speeds)
+    run.figures["dynamic_factor"] = _png(plot_dynamic_factor(resp, iso))
+    run.results["dynamic_factor"] = [
+        {"stage": st.name, "factor_at_operating_speed": float(np.interp(n0, speeds, resp.dynamic_factor[:, i])),
+         "peak_factor": float(resp.dynamic_factor[:, i].max()),
+         "peak_speed_rpm": float(speeds[np.argmax(resp.dynamic_factor[:, i])]),
+         "iso_resonance_speed_rpm": float(iso[st.index][0].resonance_speed_rpm * iso[st.index][1])}
+        for i, st in enumerate(run.train.stages)]
 
 
 def _healthy(run: _Run) -> None:
@@ -129,10 +169,11 @@ def _sidebands(run: _Run) -> None:
 
 
 def _figures(run: _Run) -> None:
-    from geardyn.plotting import plot_dte_responses, plot_severity
+    from geardyn.plotting import plot_dte_responses, plot_severity, plot_table9
 
     run.figures["response"] = _png(plot_dte_responses(run.train, run.runs))
     run.figures["severity"] = _png(plot_severity(run.results["table8"]["rows"], LADDER_LEVELS))
+    run.figures["table9"] = _png(plot_table9(run.results["table9"]["rows"]))
 
 
 #: The reproduction, in order: (name shown in the progress and step times, step).
@@ -142,6 +183,7 @@ STEPS: list[tuple[str, Callable[[_Run], None]]] = [
     ("Table 3 (faults)", _table3),
     ("TVMS figure", _tvms_figure),
     ("Table 4 (FE check)", _table4),
+    ("modes and dynamic factor", _modes),
     ("dynamics: healthy", _healthy),
     ("dynamics: faulty ladder", _ladder),
     ("sidebands", _sidebands),
@@ -149,7 +191,15 @@ STEPS: list[tuple[str, Callable[[_Run], None]]] = [
 ]
 
 
-def reproduce(out_dir="geardyn-report", quick: bool = False, progress: Callable[[float], None] | None = None) -> dict:
+def case_hash(name: str = "paper") -> str:
+    """SHA-256 of a case file's text (``sha256sum`` of the file ``geardyn case show NAME`` prints) [hex]."""
+    from geardyn.io.catalogue import case_text
+
+    return hashlib.sha256(case_text(name).encode("utf-8")).hexdigest()
+
+
+def reproduce(out_dir="geardyn-report", quick: bool = False, progress: Callable[[float], None] | None = None,
+              command: str | None = None) -> dict:
     """Rebuild the reference study's tables and figures; write ``report.html`` and ``results.json``.
 
     Parameters
@@ -160,6 +210,9 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: Callable[
         Coarser grids and shorter simulations (under 3 minutes on two cores).
     progress : callable, optional
         Called with the fraction done, in ``[0, 1]``, after each step.
+    command : str, optional
+        The command line that made the report, for its footer (default: the equivalent
+        ``geardyn reproduce`` command).
 
     Returns
     -------
@@ -170,7 +223,10 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: Callable[
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     run = _Run(Train.from_case("paper"), cfg,
-               {"geardyn_version": __version__, "mode": "quick" if quick else "full", "settings": dict(cfg)})
+               {"geardyn_version": __version__, "mode": "quick" if quick else "full", "settings": dict(cfg),
+                "case": "paper", "case_sha256": case_hash("paper"),
+                "command": command or ("geardyn reproduce" + (" --quick" if quick else "") + f" --out {out_dir}"),
+                "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")})
     times = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GeardynWarning)   # the Sainsot range warning, once per stage, is known
@@ -190,13 +246,13 @@ def reproduce(out_dir="geardyn-report", quick: bool = False, progress: Callable[
 
 
 # --- HTML ----------------------------------------------------------------------------------------
-def _fmt(v, digits=3):
+def _fmt(v, digits=4):
     if v is None:
         return "–"
     if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
         return str(v)
     if isinstance(v, (float, np.floating)):
-        return f"{v:.{digits}g}" if abs(v) < 1e4 else f"{v:.4g}"
+        return f"{v:.{digits}g}" if abs(v) < 1e4 else f"{v:.5g}"
     return html.escape(str(v))
 
 
@@ -211,7 +267,7 @@ def _diff(a, b):
 
 
 def _img(figures: dict, key: str, alt: str) -> str:
-    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{figures[key]}">'
+    return f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{figures[key]}"></figure>'
 
 
 def _summary(r: dict, figures: dict) -> str:
@@ -241,14 +297,18 @@ def _table1_section(r: dict, figures: dict) -> str:
                  "geardyn fluct. [%]", "study fluct. [%]"],
                 [[x["groove_width_mm"], x["mean_N_per_m"] / 1e9, SEED_TABLE1[x["groove_width_mm"]][0],
                   _diff(x["mean_N_per_m"] / 1e9, SEED_TABLE1[x["groove_width_mm"]][0]), x["fluctuation_percent"],
-                  SEED_TABLE1[x["groove_width_mm"]][1]] for x in r["table1"]["rows"]]))
+                  SEED_TABLE1[x["groove_width_mm"]][1]] for x in r["table1"]["rows"]])
+            + _img(figures, "table1", "Table 1 trend: stage-1 mean mesh stiffness and its fluctuation against the "
+                   "relief-groove width, geardyn falling, the reference study rising"))
 
 
 def _iso_section(r: dict, figures: dict) -> str:
     return "<h2>ISO 6336-1 beside the potential-energy result</h2>" + _table(
-        ["stage", "PE mean [10⁹ N/m]", "ISO [10⁹ N/m]", "PE / ISO (per unit width)", "fluctuation [%]"],
+        ["stage", "PE mean [10⁹ N/m]", "ISO [10⁹ N/m]", "PE / ISO per unit width [–]", "fluctuation [%]"],
         [[x["stage"], x["mean_N_per_m"] / 1e9, x["iso_mesh_stiffness_N_per_m"] / 1e9, x["pe_to_iso_ratio"],
-          x["fluctuation_percent"]] for x in r["iso"]])
+          x["fluctuation_percent"]] for x in r["iso"]]) + _img(
+        figures, "iso", "bars of the potential-energy mean mesh stiffness of each stage beside ISO 6336-1's, "
+        "with the PE/ISO ratio per unit width")
 
 
 def _table3_section(r: dict, figures: dict) -> str:
@@ -273,8 +333,11 @@ def _table3_section(r: dict, figures: dict) -> str:
                   x["coupling_case"]] for x in r["table3"]["rows"]])
             + "<p>At the instant of the largest coupled drop:</p>" + _table(
                 ["crack", "pitting", "pitting [%]", "crack [%]", "coupled [%]"],
-                [[x["crack"], x["pitting"], x["pitting_reduction_percent"], x["crack_reduction_percent"],
-                  x["coupled_reduction_percent"]] for x in r["table3"]["rows_max"]]))
+                [[x["crack"], x["pitting"], f"{x['pitting_reduction_percent']:.2f}",
+                  f"{x['crack_reduction_percent']:.2f}", f"{x['coupled_reduction_percent']:.2f}"]
+                 for x in r["table3"]["rows_max"]])
+            + _img(figures, "table3", "Table 3 as two heat maps of the coupled stiffness reduction over crack level "
+                   "and pitting level: geardyn at t1 and the reference study"))
 
 
 def _tvms_section(r: dict, figures: dict) -> str:
@@ -297,7 +360,35 @@ def _table4_section(r: dict, figures: dict) -> str:
                   x["error_min_percent"],
                   f"{x.get('reduction_analytical_percent', 0):.2f} / {x.get('reduction_fe_percent', 0):.2f}",
                   x["mesh_size_mm"], x["elements"]] for x in rows]
-                + [["reference study", 2.98, 2.91, 2.4, 2.54, 2.49, None, None, None, None]]))
+                + [["reference study", 2.98, 2.91, 2.4, 2.54, 2.49, None, None, None, None]])
+            + "".join(_img(figures, f"fe_{x['stage']}", f"{x['stage']}: analytical and finite-element slice mesh "
+                           "stiffness over one mesh period, healthy and with a 50 % crack") for x in rows))
+
+
+def _modes_section(r: dict, figures: dict) -> str:
+    return ("<h2>Natural frequencies and damped modes</h2><p>Damped modes of the mean-stiffness system with all its "
+            "dampers (docs/theory.md §9). The study's supports (10⁹ N/m, 10⁵ N·s/m per half) are above critical "
+            "damping, so they, not the mesh damping, set the damping of the mesh modes. Campbell diagram: the mesh "
+            "harmonics of both stages against input speed, the natural frequencies in grey, the damped mesh modes "
+            "dashed with their half-power bands.</p>" + _table(
+                ["stage", "mode", "damped frequency [Hz]", "damping ratio [–]", "mesh energy fraction [%]"],
+                [[x["stage"], x["mode"], x["damped_frequency_Hz"], x["damping_ratio"], 100 * x["mesh_energy_fraction"]]
+                 for x in r["modes"]])
+            + _img(figures, "campbell", "Campbell diagram: mesh harmonics of both stages against input speed, with "
+                   "the natural frequencies and the damped mesh modes"))
+
+
+def _dynamic_factor_section(r: dict, figures: dict) -> str:
+    return ("<h2>Dynamic factor against speed</h2><p>The train linearised about its static deflection, every "
+            "harmonic of the TVMS and of the 5 µm transmission error solved at its own frequency (docs/theory.md "
+            "§9), beside ISO 6336-1 method B's K_v. The study gives no dynamic factor; this is geardyn's own "
+            "result.</p>" + _table(
+                ["stage", "factor at 1800 rpm [–]", "peak factor [–]", "at input speed [rpm]",
+                 "ISO n_E1 (input) [rpm]"],
+                [[x["stage"], x["factor_at_operating_speed"], x["peak_factor"], x["peak_speed_rpm"],
+                  x["iso_resonance_speed_rpm"]] for x in r["dynamic_factor"]])
+            + _img(figures, "dynamic_factor", "dynamic factor of both stages against input speed, geardyn's "
+                   "linearised response beside ISO 6336-1's K_v"))
 
 
 def _response_section(r: dict, figures: dict) -> str:
@@ -329,7 +420,9 @@ def _table9_section(r: dict, figures: dict) -> str:
                 ["level", "geardyn [µm]", "study theory [µm]", "study experiment [µm]", "geardyn vs experiment [%]",
                  "study error [%]"],
                 [[x["level"], x["model_um"], x["seed_theoretical_um"], x["seed_experimental_um"],
-                  x["error_vs_seed_experiment_percent"], x["seed_error_percent"]] for x in r["table9"]["rows"]]))
+                  x["error_vs_seed_experiment_percent"], x["seed_error_percent"]] for x in r["table9"]["rows"]])
+            + _img(figures, "table9", "Table 9 as grouped bars: geardyn's stage-2 maximum displacement beside the "
+                   "study's theory and experiment for each coupling level"))
 
 
 def _sideband_section(r: dict, figures: dict) -> str:
@@ -345,11 +438,14 @@ def _sideband_section(r: dict, figures: dict) -> str:
 
 #: The report's sections, in order; each renders from the results and the figures.
 SECTIONS = [_summary, _table1_section, _iso_section, _table3_section, _tvms_section, _table4_section,
-            _response_section, _table9_section, _sideband_section]
+            _modes_section, _dynamic_factor_section, _response_section, _table9_section, _sideband_section]
 
-_STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.4}
-table{border-collapse:collapse;margin:0.6em 0;font-size:0.85em}td,th{border:1px solid #bbb;padding:2px 6px;
-text-align:right}th{background:#eee}img{max-width:100%;display:block;margin:0.8em 0}"""
+_STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}
+table{border-collapse:collapse;margin:0.6em 0;font-size:0.85em;max-width:100%}
+td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}
+figure{margin:0.8em 0}img{max-width:100%;height:auto;display:block}
+footer{margin-top:2em;padding-top:0.6em;border-top:1px solid #bbb;font-size:0.85em;color:#444}
+code{overflow-wrap:anywhere}"""
 
 # Counts console errors and decoded figures for the headless-browser test.
 _SCRIPT_HEAD = """(function () {
@@ -360,10 +456,24 @@ _SCRIPT_HEAD = """(function () {
   console.error = function () { count(); return original.apply(console, arguments); };
 })();"""
 _SCRIPT_TAIL = """window.addEventListener("load", function () {
-  var imgs = document.images, ok = 0;
-  for (var i = 0; i < imgs.length; i++) { if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++; }
-  document.body.setAttribute("data-figures-ok", String(ok));
-  document.body.setAttribute("data-figures-total", String(imgs.length));
+  var imgs = document.images, ok = 0, alt = 0, over = 0;
+  var width = document.documentElement.clientWidth;
+  for (var i = 0; i < imgs.length; i++) {
+    if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++;
+    if ((imgs[i].getAttribute("alt") || "").trim().length > 0) alt++;
+  }
+  var boxes = document.querySelectorAll("img, table, figure, p, h1, h2, footer");
+  for (var j = 0; j < boxes.length; j++) {
+    var r = boxes[j].getBoundingClientRect();
+    if (r.left < -0.5 || r.right > width + 0.5) over++;
+  }
+  if (document.documentElement.scrollWidth > width) over++;
+  var body = document.body;
+  body.setAttribute("data-figures-ok", String(ok));
+  body.setAttribute("data-figures-total", String(imgs.length));
+  body.setAttribute("data-figures-alt", String(alt));
+  body.setAttribute("data-overflow", String(over));
+  body.setAttribute("data-viewport", String(width));
 });"""
 
 
@@ -374,7 +484,8 @@ def render_html(r: dict, figures: dict) -> str:
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>geardyn: the reference study rebuilt</title>
 <style>{_STYLE}</style></head>
-<body data-figures-ok="0" data-figures-total="0" data-console-errors="0">
+<body data-figures-ok="0" data-figures-total="0" data-figures-alt="0" data-overflow="-1" data-viewport="0"
+ data-console-errors="0">
 <script>{_SCRIPT_HEAD}</script>
 <h1>The reference study rebuilt with geardyn {html.escape(__version__)}</h1>
 <p>Two-stage herringbone (double-helical) gear train with tooth-root cracks and surface pitting. The study calls the
@@ -383,6 +494,10 @@ sentence says why; docs/theory.md lists the study's known inconsistencies. Mode:
 total time {r["total_time_s"]:.1f} s.</p>
 {body}
 <h2>Step times</h2>{times}
+<footer>Made by geardyn {html.escape(r["geardyn_version"])} on {html.escape(r["date"])} with
+<code>{html.escape(r["command"])}</code>; case <code>{html.escape(r["case"])}</code>, sha256
+<code>{html.escape(r["case_sha256"])}</code> (<code>geardyn case show {html.escape(r["case"])} | sha256sum</code>).
+</footer>
 <script>{_SCRIPT_TAIL}</script>
 </body></html>
 """
