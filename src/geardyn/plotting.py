@@ -133,7 +133,8 @@ def plot_stage_stiffness(results, slices: int, hertz: str = "linear", revolution
     return fig
 
 
-def plot_simulation(result, stage: int | None = None, f_max: float | None = None, window: float | None = None):
+def plot_simulation(result, stage: int | None = None, f_max: float | None = None, window: float | None = None,
+                    ax=None):
     """DTE of each stage against time, and its spectrum with the mesh harmonics marked.
 
     Parameters
@@ -145,9 +146,19 @@ def plot_simulation(result, stage: int | None = None, f_max: float | None = None
         Upper frequency limit [Hz] (default 3.5 f_m).
     window : float, optional
         Time window shown [s] (default ten mesh periods, so the waveform is legible).
+    ax : array of Axes, optional
+        Two axes per stage shown (time trace, spectrum) to draw into; default a new figure.
+
+    Returns
+    -------
+    Figure
     """
     stages = result.stages if stage is None else [stage]
-    fig, axes = new_figure(len(stages), 2, figsize=(11, 3.2 * len(stages)))
+    if ax is not None:
+        axes = np.asarray(ax, dtype=object).reshape(len(stages), 2)
+        fig = axes[0, 0].figure
+    else:
+        fig, axes = new_figure(len(stages), 2, figsize=(11, 3.2 * len(stages)))
     for row, k in zip(axes, stages):
         fm = result.model.meshes[result.stage_meshes(k)[0]].mesh_frequency
         span = window or 10.0 / fm
@@ -555,8 +566,8 @@ def plot_iso_comparison(rows: list[dict]):
     iso = np.array([r["iso_mesh_stiffness_N_per_m"] for r in rows]) / 1e9
     ax.bar(x - 0.18, pe, 0.36, yerr=[lo, hi], capsize=4, label="potential energy (mean, min–max)")
     ax.bar(x + 0.18, iso, 0.36, label="ISO 6336-1 c$_{γα}$ (as a normal stiffness)")
-    ax.bar(x + 0.18, iso * 0.15, 0.36, bottom=iso * 0.85, fill=False, hatch="//", edgecolor="0.4", lw=0,
-           label="ISO ± 15 %")
+    ax.bar(x + 0.18, iso * 0.30, 0.36, bottom=iso * 0.85, fill=False, hatch="//", edgecolor="0.4", lw=0,
+           label="ISO ± 15 % (the band PE is expected in)")
     for i, r in enumerate(rows):
         ax.annotate(f"PE/ISO {r['pe_to_iso_ratio']:.3f}\n(per unit width)", (i, max(pe[i] + hi[i], iso[i] * 1.15)),
                     ha="center", va="bottom", fontsize="x-small", xytext=(0, 3), textcoords="offset points")

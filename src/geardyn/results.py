@@ -186,7 +186,17 @@ class MeshStiffness(Result):
         })
 
     def to_xarray(self):
-        """:class:`xarray.Dataset` over ``angle`` with the stiffness of each half and the pairs in contact."""
+        """:class:`xarray.Dataset` over ``angle`` with the stiffness of each half and the pairs in contact.
+
+        Variables ``k``, ``k_left``, ``k_right`` [N/m] and ``pairs_in_contact``; coordinates ``angle``
+        (pinion angle [rad]) and ``time`` [s]; the options and damage in the attributes.
+
+        >>> import geardyn
+        >>> k = geardyn.Train.from_case("paper").stage(1).mesh_stiffness(slices=8, positions=16)
+        >>> ds = k.to_xarray()
+        >>> ds["k"].attrs["units"], ds.sizes["angle"], bool(ds["k"].mean() == k.mean)
+        ('N/m', 16, True)
+        """
         import xarray as xr
 
         return xr.Dataset(
@@ -201,11 +211,31 @@ class MeshStiffness(Result):
                    "damage": "; ".join(self.damage)})
 
     def to_netcdf(self, path) -> Path:
-        """Write :meth:`to_xarray` to NetCDF atomically."""
+        """Write :meth:`to_xarray` to NetCDF atomically; returns the path (suffix ``.nc``).
+
+        >>> import pathlib, tempfile, xarray, geardyn
+        >>> k = geardyn.Train.from_case("paper").stage(1).mesh_stiffness(slices=8, positions=16)
+        >>> path = k.to_netcdf(pathlib.Path(tempfile.mkdtemp()) / "k")
+        >>> path.name, bool(xarray.load_dataset(path)["k"].max() == k.max)
+        ('k.nc', True)
+        """
         return self.save(Path(path).with_suffix(".nc"))
 
     def plot(self, ax=None, periods: float | None = 2.0, shade_zones: bool = True, label=None, **kwargs):
-        """The TVMS against time (:func:`geardyn.plotting.plot_mesh_stiffness`); returns the Figure."""
+        """The TVMS against time (:func:`geardyn.plotting.plot_mesh_stiffness`); returns the Figure.
+
+        Draws into ``ax`` when given (so several curves can share one axes), else into a new
+        :class:`matplotlib.figure.Figure` that is not registered with pyplot: save it with
+        ``fig.savefig("k.png")``, or leave it as a notebook cell's value to show it.
+
+        >>> import geardyn
+        >>> k = geardyn.Train.from_case("paper").stage(1).mesh_stiffness(slices=8, positions=16)
+        >>> fig = k.plot()
+        >>> type(fig).__name__, fig.axes[0].get_ylabel()
+        ('Figure', 'mesh stiffness [10$^9$ N/m]')
+        >>> k.plot(ax=fig.axes[0], label="again") is fig
+        True
+        """
         from geardyn.plotting import plot_mesh_stiffness
 
         return plot_mesh_stiffness(self, ax=ax, periods=periods, shade_zones=shade_zones, label=label, **kwargs)
@@ -422,13 +452,31 @@ class SimulationResult(Result):
     to_xarray = to_dataset
 
     def to_netcdf(self, path, faults: dict | None = None, run: dict | None = None) -> None:
-        """Write :meth:`to_dataset` (with its provenance: ``faults``, ``run``) to NetCDF atomically."""
+        """Write :meth:`to_dataset` (with its provenance: ``faults``, ``run``) to NetCDF atomically.
+
+        The file is what ``geardyn simulate --out`` writes: ``geardyn analyze`` and ``geardyn compare``
+        read it, and :func:`geardyn.io.measured.read_provenance` reruns the simulation from it.
+
+        >>> import pathlib, tempfile, xarray, geardyn
+        >>> run = geardyn.Train.from_case("paper").simulate(duration=0.02, transient=0.01)
+        >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.nc"
+        >>> run.to_netcdf(path)
+        >>> ds = xarray.load_dataset(path)
+        >>> ds["dte"].attrs["units"], ds.sizes["time"], ds.sizes["mesh"]
+        ('m', 400, 4)
+        """
         from geardyn.io.results import write_netcdf
 
         write_netcdf(self.to_dataset(faults, run), path)
 
     def to_dataframe(self, stage: int | None = None):
-        """``pandas.DataFrame`` of the DTE and mesh force of every half mesh against ``t_s``."""
+        """``pandas.DataFrame`` of the DTE [m] and mesh force [N] of every half mesh against ``t_s`` [s].
+
+        >>> import geardyn
+        >>> run = geardyn.Train.from_case("paper").simulate(duration=0.02, transient=0.01)
+        >>> run.to_dataframe(stage=1).columns.tolist()
+        ['t_s', 'dte_stage1.L_m', 'force_stage1.L_N', 'dte_stage1.R_m', 'force_stage1.R_N']
+        """
         import pandas as pd
 
         cols = {"t_s": self.time}
@@ -438,11 +486,25 @@ class SimulationResult(Result):
                 cols[f"force_{m.name}_N"] = self.force[:, i]
         return pd.DataFrame(cols)
 
-    def plot(self, stage: int | None = None, f_max: float | None = None, window: float | None = None):
-        """DTE and spectrum of each stage (:func:`geardyn.plotting.plot_simulation`); returns the Figure."""
+    def plot(self, stage: int | None = None, f_max: float | None = None, window: float | None = None, ax=None):
+        """DTE and spectrum of each stage (:func:`geardyn.plotting.plot_simulation`); returns the Figure.
+
+        ``ax``: optional axes to draw into, two per stage shown (time trace, spectrum), e.g. one row of
+        ``fig.subplots(1, 2)`` with ``stage`` given.
+
+        >>> import geardyn
+        >>> run = geardyn.Train.from_case("paper").simulate(duration=0.02, transient=0.01)
+        >>> fig = run.plot(stage=1)
+        >>> [a.get_xlabel() for a in fig.axes]
+        ['time after the transient [ms]', 'frequency [Hz]']
+        >>> from geardyn.plotting import new_figure
+        >>> mine, axes = new_figure(1, 2)
+        >>> run.plot(stage=1, ax=axes[0]) is mine
+        True
+        """
         from geardyn.plotting import plot_simulation
 
-        return plot_simulation(self, stage=stage, f_max=f_max, window=window)
+        return plot_simulation(self, stage=stage, f_max=f_max, window=window, ax=ax)
 
 
 # --- diagnosis ------------------------------------------------------------------------------------

@@ -258,7 +258,12 @@ def _fmt(v, digits=4):
 
 def _table(headers, rows):
     head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
-    body = "".join("<tr>" + "".join(f"<td>{_fmt(c)}</td>" for c in r) + "</tr>" for r in rows)
+    def cell(c):
+        text = _fmt(c)
+        numeric = c is None or isinstance(c, (int, float, np.integer, np.floating)) or text[:1] in "+-−0123456789"
+        return f"<td>{text}</td>" if numeric else f'<td class="text">{text}</td>'
+
+    body = "".join("<tr>" + "".join(cell(c) for c in r) + "</tr>" for r in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
@@ -442,7 +447,7 @@ SECTIONS = [_summary, _table1_section, _iso_section, _table3_section, _tvms_sect
 
 _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}
 table{border-collapse:collapse;margin:0.6em 0;font-size:0.85em;max-width:100%}
-td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}
+td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}th{background:#eee}td.text{text-align:left}
 figure{margin:0.8em 0}img{max-width:100%;height:auto;display:block}
 footer{margin-top:2em;padding-top:0.6em;border-top:1px solid #bbb;font-size:0.85em;color:#444}
 code{overflow-wrap:anywhere}"""
