@@ -52,8 +52,8 @@ def main(argv=None) -> dict:
             dte = ds["dte"].mean("mesh").values                # the stage DTE [m]
             rate = float(ds.attrs["sample_rate_Hz"])
         d = diagnose(dte, rate, kind="displacement", shaft_frequency=f_shaft, teeth=stage.geometry.pinion.teeth)
-        family = max(d["sidebands"], key=lambda f: f["count"]) if d["sidebands"] else None
-        results[label] = {"fm4": d["indicators"]["fm4"], "mesh_line_um": d["mesh_harmonics"][0]["amplitude"] * 1e6,
+        family = max(d.sidebands, key=lambda f: f["count"]) if d.sidebands else None
+        results[label] = {"fm4": d.indicators["fm4"], "mesh_line_um": d.mesh_harmonics[0]["amplitude"] * 1e6,
                           "sideband_spacing_Hz": family["spacing_Hz"] if family and family["count"] else None,
                           "sideband_count": family["count"] if family else 0}
         r = results[label]

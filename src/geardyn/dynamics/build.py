@@ -55,7 +55,7 @@ def pinion_rotation_sign(stage_number: int) -> int:
 def axial_sign(half: int) -> int:
     """``sigma`` of the flank normal's axial component: -1 for the left half (or the only mesh), +1 right.
 
-    It multiplies ``sin(beta_b)``, so it has no effect on spur stages (MODEL.md §10.2).
+    It multiplies ``sin(beta_b)``, so it has no effect on spur stages (docs/theory.md §7).
     """
     return -1 if half == 0 else 1
 
@@ -93,14 +93,14 @@ class DynamicsOptions:
     contact_loss : bool
         Mesh force zero when the teeth separate.
     contact_point : {"pitch", "mid_path", "base"}
-        Where the mesh force acts for the tilt ("swing") terms (MODEL.md §10.3).
+        Where the mesh force acts for the tilt ("swing") terms (docs/theory.md §7).
     tvms : {"table", "fourier"}
         The tabulated TVMS (default) or its Fourier series of order ``fourier_order``.
     fourier_order : int or None
         Harmonics of the table period kept; default 10 mesh harmonics (``10 x`` mesh periods in
         the table), so a faulty tooth's sidebands are kept too.
     friction : {"off", "xu", "constant"}
-        Sliding friction at each slice (MODEL.md §10.8): off, Xu et al. 2007 EHL coefficient at the
+        Sliding friction at each slice (docs/theory.md §7): off, Xu et al. 2007 EHL coefficient at the
         static load, or a constant coefficient.
     friction_coefficient : float
         For ``friction = "constant"``.
@@ -204,7 +204,7 @@ def fourier_tvms(table: np.ndarray, order: int) -> np.ndarray:
 
     ``k(phi) = k_avg [1 + sum_{l <= L} eps_l cos(l omega phi + phi_l)]`` with ``omega`` the table's
     fundamental (one mesh period, or one revolution of the faulty gear): the coefficients are the
-    FFT of the table (MODEL.md §10.7: over the faulty gear's rotation, not the mesh period).
+    FFT of the table (docs/theory.md §7: over the faulty gear's rotation, not the mesh period).
     """
     spec = np.fft.rfft(table)
     spec[order + 1:] = 0
@@ -229,7 +229,7 @@ def _gear_bodies(stage: StageGeometry, member: str, spec: GearBody, material: Ma
 
 
 def _groove_couplings(st: StageInput, bodies: list[Body], p_idx, g_idx, options: DynamicsOptions) -> list[Spring]:
-    """The left-right coupling of each herringbone gear: the shaft plus the groove neck (docs/theory.md §9)."""
+    """The left-right coupling of each herringbone gear: the shaft plus the groove neck (docs/theory.md §7)."""
     geo = st.geometry
     springs = []
     for idx, member, spec, mat in ((p_idx, "pinion", st.pinion, st.pinion_material),
@@ -249,7 +249,7 @@ def _shaft_springs(k: int, bodies: list[Body], previous_gear, p_idx, options: Dy
 
     Attached half to half (left-left, right-right, each ``k_shaft / halves``) so that identical
     halves stay symmetric; a single spring from the gear's right half to the pinion's left half
-    would make the two halves carry different torques (docs/theory.md §9).
+    would make the two halves carry different torques (docs/theory.md §7).
     """
     pairs = list(zip(previous_gear, p_idx, strict=True)) if len(previous_gear) == len(p_idx) else \
         [(a, b) for a in previous_gear for b in p_idx]
@@ -291,7 +291,7 @@ def _stage_meshes(k: int, st: StageInput, bodies: list[Body], p_idx, g_idx, opti
 
 
 def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOptions()) -> DynamicModel:
-    """Assemble the lumped-parameter model of a train (docs/theory.md §9).
+    """Assemble the lumped-parameter model of a train (docs/theory.md §7).
 
     Stage ``k + 1``'s pinion shares the shaft of stage ``k``'s gear: the two are joined by a
     torsional spring (the intermediate shaft). The input torque acts on the first pinion, the load
@@ -332,7 +332,7 @@ def build_model(stages: list[StageInput], options: DynamicsOptions = DynamicsOpt
 
 def friction_table(stage: StageGeometry, half_result, pinion_speed: float, normal_load: float, pinion_sign: int,
                    axial_sign: int, options: DynamicsOptions, E_star: float) -> np.ndarray:
-    """Friction generalised force per newton of mesh force over the table, shape (P, 12) (MODEL.md §10.8).
+    """Friction generalised force per newton of mesh force over the table, shape (P, 12) (docs/theory.md §7).
 
     Each slice ``j`` carries ``F_j = (k_j / K_t) F_m``. Sliding is perpendicular to the line of
     action in the transverse plane, along the rolling direction ``tau = -s_p (t x e_z)``; the
@@ -409,7 +409,7 @@ def stage_input(name: str, index: int, geometry: StageGeometry, pinion_material:
     """Tabulate a stage for :func:`build_model`: its TVMS over the fault period, and its friction tables.
 
     The TVMS of each half is tabulated over :func:`fault_table_periods` mesh periods (one when
-    healthy), so a single faulty tooth shows once per revolution of its gear (docs/theory.md §9).
+    healthy), so a single faulty tooth shows once per revolution of its gear (docs/theory.md §7).
 
     Parameters
     ----------
