@@ -67,7 +67,7 @@ CHOICES = {"tvms": ("table", "fourier"), "friction": ("off", "xu", "constant"),
 
 @dataclass(frozen=True)
 class DynamicsOptions:
-    """Modelling choices of the dynamic model; defaults marked ASSUMED where the seed is silent.
+    """Modelling choices of the dynamic model; defaults marked ASSUMED where the reference study is silent.
 
     Parameters
     ----------
@@ -200,7 +200,7 @@ class StageInput:
 
 
 def fourier_tvms(table: np.ndarray, order: int) -> np.ndarray:
-    """The seed's Fourier series of a periodic TVMS table, resampled on the same grid.
+    """The reference study's Fourier series of a periodic TVMS table, resampled on the same grid.
 
     ``k(phi) = k_avg [1 + sum_{l <= L} eps_l cos(l omega phi + phi_l)]`` with ``omega`` the table's
     fundamental (one mesh period, or one revolution of the faulty gear): the coefficients are the

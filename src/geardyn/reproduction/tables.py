@@ -52,7 +52,7 @@ __all__ = [
 
 def groove_width_study(stage: Stage, groove_widths_mm: Sequence[float], slices: int = 64,
                        positions: int = 256, hertz: str = "linear") -> list[GrooveWidthRow]:
-    """Seed Table 1 analog: mean stiffness and fluctuation against relief-groove width.
+    """The reference study's Table 1 analog: mean stiffness and fluctuation against relief-groove width.
 
     The total face width of the blank stays fixed; each half is ``(B - L_t) / 2`` wide.
 
