@@ -338,7 +338,7 @@ def plot_dte_responses(train, runs: dict, spacings=None):
     """
     from matplotlib.lines import Line2D
 
-    fig, axes = new_figure(2, 2, figsize=(11, 6.4))
+    fig, axes = new_figure(2, 2, figsize=(9.5, 6.6))
     for row, stage in zip(axes, (1, 2)):
         st = train.stage(stage)
         fm = st.mesh_frequency
