@@ -497,7 +497,7 @@ def warn_overdamped_supports(model: DynamicModel, threshold: float = CRITICAL_DA
     """Warn (:class:`~geardyn.errors.GeardynWarning`) once per gear and direction whose support alone
     is at or above ``threshold`` times critical damping; returns :func:`support_damping_ratios`.
 
-    Such supports, not the mesh damping, set the damping of the modes they move in (docs/theory.md §12).
+    Such supports, not the mesh damping, set the damping of the modes they move in (docs/theory.md §9).
     """
     import warnings
 
