@@ -8,9 +8,16 @@ marker is missing, and ``--resume`` recomputes exactly those. No case is ever wr
 two places (each owns its region of the dataset). A case that fails (invalid parameters, a
 diverging solve) is stored with its error and the sweep goes on.
 
+A store belongs to one sweep: its attributes hold the fully resolved inputs (the base case as
+JSON, the simulation, axes and store settings) and their SHA-256, and a resume with other inputs
+is refused, naming what changed. Each stored case carries the SHA-256 of its stored values, which
+``--resume`` and ``geardyn sweep --verify`` check. One run at a time holds a store (an OS lock on a
+hidden sibling file, ``.NAME.zarr.lock``, with the holder's PID). Dask task keys name the inputs'
+hash, the store and a per-run token, so sweeps sharing a scheduler never exchange results.
+
 Sweep file::
 
-    case = "paper"                      # built-in name or path of the base case
+    case = "paper"                      # built-in name, or a path relative to the sweep file
     [simulation]
     duration_s = 0.2
     transient_s = 0.1
@@ -33,9 +40,18 @@ Sweep file::
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
+import hashlib
 import itertools
+import json
+import math
+import os
+import shutil
 import time
 import tomllib
+import uuid
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -44,22 +60,42 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from geardyn.errors import CaseError, GeardynError, GeardynWarning
 
-__all__ = ["AXES", "SweepSpec", "load_sweep", "open_sweep", "run_case", "run_sweep"]
+__all__ = ["SweepSpec", "SweepError", "load_sweep", "open_sweep", "run_case", "run_batch", "run_sweep",
+           "sweep_inputs", "verify_sweep", "AXES"]
 
 AXES = ("stage", "crack_percent", "pitting", "faulty_gear", "half", "input_speed_rpm", "input_torque_Nm",
         "noise_level", "sensor")
 STATUS_PENDING, STATUS_DONE, STATUS_FAILED = 0, 1, 2
-SCALARS = ("tvms_mean_N_per_m", "tvms_min_N_per_m", "tvms_reduction_max_percent", "mesh_force_max_N",
-           "mesh_force_min_N", "contact_loss_fraction")
 INDICATORS = ("rms", "peak_to_peak", "crest_factor", "kurtosis", "fm0", "fm4", "m6a", "m8a", "na4", "nb4", "er")
+SCALARS = ("wall_time_s", "tvms_mean_N_per_m", "tvms_min_N_per_m", "tvms_reduction_max_percent", "mesh_force_max_N",
+           "mesh_force_min_N", "contact_loss_fraction") + INDICATORS
+ERROR_LENGTH = 200
+
+
+class SweepError(GeardynError):
+    """A sweep cannot run as asked: its store, its inputs, its scheduler (``parameter`` names which)."""
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: a "2" or a true where a number belongs is refused, not coerced; NaN and inf are refused
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+def _distinct(values: list) -> list:
+    seen = set()
+    for v in values:
+        if v in seen:
+            raise ValueError(f"{v!r} appears twice; every axis value must be distinct")
+        seen.add(v)
+    return values
+
+
+def _axis(item_type):
+    return Annotated[list[item_type], Field(min_length=1), AfterValidator(_distinct)]
 
 
 class SimulationSpec(_Spec):
@@ -69,19 +105,19 @@ class SimulationSpec(_Spec):
 
 
 class AxesSpec(_Spec):
-    stage: Annotated[list[int], Field(min_length=1)] = [1]
-    crack_percent: Annotated[list[float], Field(min_length=1)] = [0.0]
-    pitting: Annotated[list[str], Field(min_length=1)] = ["none"]
-    faulty_gear: Annotated[list[Literal["pinion", "gear"]], Field(min_length=1)] = ["pinion"]
-    half: Annotated[list[Literal["left", "right", "both"]], Field(min_length=1)] = ["left"]
-    input_speed_rpm: Annotated[list[float], Field(min_length=1)] = [1800.0]
-    input_torque_Nm: Annotated[list[float], Field(min_length=1)] = [200.0]
-    noise_level: Annotated[list[float], Field(min_length=1)] = [0.0]
-    sensor: Annotated[list[Literal["pinion", "gear"]], Field(min_length=1)] = ["gear"]
+    stage: _axis(Annotated[int, Field(ge=1, le=20)]) = [1]
+    crack_percent: _axis(float) = [0.0]
+    pitting: _axis(str) = ["none"]
+    faulty_gear: _axis(Literal["pinion", "gear"]) = ["pinion"]
+    half: _axis(Literal["left", "right", "both"]) = ["left"]
+    input_speed_rpm: _axis(Annotated[float, Field(gt=0, le=100000)]) = [1800.0]
+    input_torque_Nm: _axis(Annotated[float, Field(ge=0, le=1e7)]) = [200.0]
+    noise_level: _axis(Annotated[float, Field(ge=0, le=100)]) = [0.0]
+    sensor: _axis(Literal["pinion", "gear"]) = ["gear"]
 
 
 class StoreSpec(_Spec):
-    signals: list[Literal["dte", "acceleration"]] = ["dte", "acceleration"]
+    signals: Annotated[list[Literal["dte", "acceleration"]], AfterValidator(_distinct)] = ["dte", "acceleration"]
     sensor_cutoff_Hz: Annotated[float, Field(ge=0)] = 10000.0
     sensor_gain: Annotated[float, Field(gt=0)] = 1.0
 
@@ -97,10 +133,18 @@ class SweepSpec(_Spec):
     def coordinates(self) -> dict[str, list]:
         return {name: list(getattr(self.axes, name)) for name in AXES}
 
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(getattr(self.axes, name)) for name in AXES)
+
     def cases(self) -> list[dict]:
         """Every combination of the axes, in C order of the dataset's dims."""
         coords = self.coordinates()
         return [dict(zip(AXES, combo)) for combo in itertools.product(*coords.values())]
+
+    def case_at(self, index: int) -> dict:
+        """Case ``index`` (C order) without building the whole list."""
+        pos = np.unravel_index(index, self.shape())
+        return {name: getattr(self.axes, name)[int(k)] for name, k in zip(AXES, pos)}
 
 
 def builtin_sweeps() -> list[str]:
@@ -108,59 +152,186 @@ def builtin_sweeps() -> list[str]:
     return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """Read a TOML file with one clear :class:`CaseError` for any unreadable content.
+
+    Refuses binary and non-UTF-8 files, invalid TOML and TOML nested too deeply to parse.
+    """
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise CaseError(f"{path}: cannot read the {what} ({err.strerror})") from None
+    if b"\0" in raw:
+        raise CaseError(f"{path}: a binary file, not a TOML {what}")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise CaseError(f"{path}: not UTF-8 text (byte {err.start}); a {what} is UTF-8 TOML") from None
+    return parse_toml(text, str(path))
+
+
+def parse_toml(text: str, source: str) -> dict:
+    """``tomllib.loads`` with a one-line :class:`CaseError` for invalid or too deeply nested TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"{source}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise CaseError(f"{source}: not valid TOML: nested too deeply") from None
+
+
 def load_sweep(name_or_path) -> SweepSpec:
-    """Load a sweep file by path or a built-in sweep by name (``paper-grid``)."""
+    """Load a sweep file by path or a built-in sweep by name (``paper-grid``).
+
+    A relative ``case`` path is taken relative to the sweep file's folder (a built-in case name is
+    used when no such file exists there), and stored resolved to an absolute path.
+
+    Raises
+    ------
+    CaseError
+        No such file, not UTF-8 TOML, an invalid key or value.
+    """
     path = Path(name_or_path)
+    folder = None
     if path.is_file():
-        text, source = path.read_text(), str(path)
+        data, source, folder = read_toml(path, "sweep file"), str(path), path.resolve().parent
     elif str(name_or_path) in builtin_sweeps():
         text = (resources.files("geardyn") / "data" / "sweeps" / f"{name_or_path}.toml").read_text()
-        source = f"built-in sweep '{name_or_path}'"
+        data, source = parse_toml(text, f"built-in sweep '{name_or_path}'"), f"built-in sweep '{name_or_path}'"
     else:
         raise CaseError(f"no sweep file or built-in sweep named '{name_or_path}' (built-in: {', '.join(builtin_sweeps())})")
     try:
-        return SweepSpec.model_validate(tomllib.loads(text))
-    except tomllib.TOMLDecodeError as err:
-        raise CaseError(f"{source}: not valid TOML: {err}") from None
+        spec = SweepSpec.model_validate(data)
     except ValidationError as err:
         from geardyn.io.case import _format_validation_error
 
         raise CaseError(_format_validation_error(err, source)) from None
+    if folder is not None:
+        from geardyn.io.case import builtin_cases
+
+        candidate = Path(spec.case).expanduser()
+        candidate = candidate if candidate.is_absolute() else folder / candidate
+        if candidate.is_file() or spec.case not in builtin_cases():
+            spec = spec.model_copy(update={"case": str(candidate)})
+    _check_settings(spec, source)
+    return spec
+
+
+#: ``check_run``'s parameter -> the sweep file's key.
+_SIM_KEYS = {"duration": "simulation.duration_s", "transient": "simulation.transient_s",
+             "sample_rate": "simulation.sample_rate_Hz"}
+
+
+def _base_case(spec: SweepSpec, source: str | None = None):
+    """The base case, loaded (a :class:`CaseError` names the sweep when it cannot be)."""
+    from geardyn.io.case import load_case
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", GeardynWarning)
+            return load_case(spec.case)
+    except CaseError as err:
+        raise CaseError(f"{source or 'sweep'}: case = {spec.case!r}: {err}") from None
+
+
+def _check_settings(spec: SweepSpec, source: str = "sweep", case=None) -> None:
+    """Refuse settings that ``simulate`` refuses (the sample rate against the fastest mesh frequency)."""
+    from geardyn.dynamics.integrators import check_run
+    from geardyn.train import Train
+
+    case = case or _base_case(spec, source)
+    if max(spec.axes.stage) > len(case.stage):
+        raise CaseError(f"{source}: axes.stage = {spec.axes.stage}: the case has {len(case.stage)} stage(s)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GeardynWarning)
+        train = Train.from_case(case)
+    scale = max(spec.axes.input_speed_rpm) / case.operating.input_speed_rpm
+    max_fm = max(st.mesh_frequency for st in train.stages) * scale
+    sim = spec.simulation
+    try:
+        check_run(sim.duration_s, sim.transient_s, sim.sample_rate_Hz, max_fm)
+    except GeardynError as err:
+        key = _SIM_KEYS.get(err.parameter or "", "simulation")
+        raise CaseError(f"{source}: {key}: {err} (at the fastest input_speed_rpm, "
+                        f"{max(spec.axes.input_speed_rpm):g} rpm)") from None
+
+
+def sweep_inputs(spec: SweepSpec) -> dict:
+    """The fully resolved inputs of a sweep: the base case's content (not its path) and the settings.
+
+    Workers receive these (no file is read on a worker), and their hash identifies the sweep.
+    """
+    case = _base_case(spec)
+    return {"case": case.model_dump(mode="json", exclude={"source"}), "case_name": spec.case,
+            "simulation": spec.simulation.model_dump(mode="json"), "axes": spec.axes.model_dump(mode="json"),
+            "store": spec.store.model_dump(mode="json")}
+
+
+def _inputs_json(inputs: dict) -> str:
+    return json.dumps(inputs, sort_keys=True, separators=(",", ":"))
+
+
+def _digest(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _flatten(obj, prefix: str = "") -> dict:
+    if isinstance(obj, dict):
+        out = {}
+        for k, v in obj.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    return {prefix: obj}
+
+
+def _differences(old: dict, new: dict, limit: int = 4) -> str:
+    """``key: old -> new`` for the keys that differ (``case_name`` is the path, not the content)."""
+    a, b = _flatten({k: v for k, v in old.items() if k != "case_name"}), \
+        _flatten({k: v for k, v in new.items() if k != "case_name"})
+    keys = sorted(k for k in a.keys() | b.keys() if a.get(k, "(none)") != b.get(k, "(none)"))
+    parts = [f"{k}: {a.get(k, '(none)')!r} -> {b.get(k, '(none)')!r}" for k in keys[:limit]]
+    return "; ".join(parts) + (f"; and {len(keys) - limit} more" if len(keys) > limit else "")
 
 
 def _n_samples(spec: SweepSpec) -> int:
     return round(spec.simulation.duration_s * spec.simulation.sample_rate_Hz)
 
 
-def run_case(spec_json: str, params: dict, index: int) -> dict:
+def run_case(inputs_json: str, params: dict, index: int) -> dict:
     """Simulate one case; never raises (a failure comes back as ``{"error": ...}``).
 
-    Deterministic: the measurement noise is seeded with the case index, so a case gives the same
-    numbers on any worker and in a serial run.
+    ``inputs_json`` holds the resolved inputs (:func:`sweep_inputs`). Deterministic: the measurement
+    noise is seeded with the case index, so a case gives the same numbers on any worker and in a
+    serial run.
     """
     t0 = time.perf_counter()
     try:
-        return _run_case(SweepSpec.model_validate_json(spec_json), params, index, t0)
+        return _run_case(json.loads(inputs_json), params, index, t0)
     except Exception as err:  # noqa: BLE001 - the failure is data, recorded with the case
         return {"error": f"{type(err).__name__}: {err}", "wall_time_s": time.perf_counter() - t0}
 
 
-def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
+def run_batch(inputs_json: str, items: list) -> list:
+    """Run several cases ``[(index, params), ...]`` in one task: ``[(index, result), ...]``."""
+    return [(i, run_case(inputs_json, params, i)) for i, params in items]
+
+
+def _run_case(inputs: dict, p: dict, index: int, t0: float) -> dict:
     from scipy.signal import butter, sosfiltfilt
 
     from geardyn.analysis.diagnose import diagnose
     from geardyn.faults import RootCrack, ToothFault, halves_of
-    from geardyn.io.case import load_case
+    from geardyn.io.case import parse_case
     from geardyn.train import Train
 
+    sim = SimulationSpec.model_validate(inputs["simulation"])
+    store = StoreSpec.model_validate(inputs["store"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GeardynWarning)
-        case = load_case(spec.case)
-        data = case.model_dump(exclude={"source"})
-        data["operating"] = {"input_speed_rpm": p["input_speed_rpm"], "input_torque_Nm": p["input_torque_Nm"]}
-        from geardyn.io.case import parse_case
-
-        case = parse_case(data, f"{spec.case} (sweep case {index})")
+        data = dict(inputs["case"])
+        data["operating"] = {"input_speed_rpm": float(p["input_speed_rpm"]),
+                             "input_torque_Nm": float(p["input_torque_Nm"])}
+        case = parse_case(data, f"{inputs['case_name']} (sweep case {index})")
         train = Train.from_case(case)
         stage = train.stage(int(p["stage"]))
         faults = []
@@ -168,7 +339,6 @@ def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
         pitting = () if p["pitting"] == "none" else p["pitting"]
         if crack is not None or pitting:
             faults = [ToothFault(p["faulty_gear"], 0, halves_of(p["half"]), crack, pitting)]
-        sim = spec.simulation
         result = train.simulate(sim.duration_s, sim.transient_s, sim.sample_rate_Hz, faults={stage.index: faults})
     out: dict = {"wall_time_s": 0.0}
     k = stage.mesh_stiffness(slices=32, positions=64, periods=stage.revolution_periods[p["faulty_gear"]],
@@ -193,9 +363,9 @@ def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
     y = result.dof(names[0])
     spec_y = np.fft.rfft(y - y.mean())
     f = np.fft.rfftfreq(y.size, 1 / sim.sample_rate_Hz)
-    acc = np.fft.irfft(-(2 * np.pi * f) ** 2 * spec_y, n=y.size) * spec.store.sensor_gain
-    if 0 < spec.store.sensor_cutoff_Hz < sim.sample_rate_Hz / 2:
-        acc = sosfiltfilt(butter(4, spec.store.sensor_cutoff_Hz, fs=sim.sample_rate_Hz, output="sos"), acc)
+    acc = np.fft.irfft(-(2 * np.pi * f) ** 2 * spec_y, n=y.size) * store.sensor_gain
+    if 0 < store.sensor_cutoff_Hz < sim.sample_rate_Hz / 2:
+        acc = sosfiltfilt(butter(4, store.sensor_cutoff_Hz, fs=sim.sample_rate_Hz, output="sos"), acc)
     if p["noise_level"] > 0:
         rng = np.random.default_rng(index)
         acc = acc + p["noise_level"] * np.sqrt(np.mean(acc**2)) * rng.standard_normal(acc.size)
@@ -211,7 +381,11 @@ def _run_case(spec: SweepSpec, p: dict, index: int, t0: float) -> dict:
 
 @dataclass
 class SweepReport:
-    """What a sweep run did."""
+    """What a sweep run did.
+
+    ``recomputed`` counts the stored cases found corrupt (checksum) and run again; ``retried`` the
+    failed cases run again (``retry_failed``).
+    """
 
     total: int
     done: int
@@ -219,165 +393,413 @@ class SweepReport:
     skipped: int
     wall_time_s: float
     case_times_s: list = field(default_factory=list)
+    recomputed: int = 0
+    retried: int = 0
+    batch_size: int = 1
+    kept_failed: int = 0
 
 
-def _skeleton(spec: SweepSpec):
-    import xarray as xr
+# ---------------------------------------------------------------------------------------- the store
 
-    coords = spec.coordinates()
-    shape = tuple(len(v) for v in coords.values())
-    n = _n_samples(spec)
-    dims = AXES
-    data = {
-        "status": (dims, np.zeros(shape, dtype="i1"), {"meaning": "0 pending, 1 done, 2 failed"}),
-        "error": (dims, np.full(shape, "", dtype="<U200")),
-        "wall_time_s": (dims, np.full(shape, np.nan), {"units": "s"}),
-        "tvms_mean_N_per_m": (dims, np.full(shape, np.nan), {"units": "N/m"}),
-        "tvms_min_N_per_m": (dims, np.full(shape, np.nan), {"units": "N/m"}),
-        "tvms_reduction_max_percent": (dims, np.full(shape, np.nan), {"units": "%"}),
-        "mesh_force_max_N": (dims, np.full(shape, np.nan), {"units": "N"}),
-        "mesh_force_min_N": (dims, np.full(shape, np.nan), {"units": "N"}),
-        "contact_loss_fraction": (dims, np.full(shape, np.nan),
-                                  {"meaning": "share of samples with a half mesh out of contact"}),
-    }
-    for name in INDICATORS:
-        data[name] = (dims, np.full(shape, np.nan))
-    time_coord = spec.simulation.transient_s + (np.arange(n) + 1) / spec.simulation.sample_rate_Hz
-    for sig, unit in (("dte", "m"), ("acceleration", "m/s^2")):
-        if sig in spec.store.signals:
-            data[sig] = (dims + ("time",), np.full(shape + (n,), np.nan, dtype="f4"), {"units": unit})
+def _check_store_path(store: Path) -> None:
+    """Refuse a store path that cannot be one, before any work (no missing folder is created)."""
+    if not store.parent.is_dir():
+        raise SweepError(f"{store}: the folder {store.parent} does not exist (it is not created)", parameter="store")
+    if store.exists() and not store.is_dir():
+        raise SweepError(f"{store}: a file, not a Zarr store; choose another path", parameter="store")
+    if not os.access(store.parent, os.W_OK):
+        raise SweepError(f"{store}: the folder {store.parent} is not writable", parameter="store")
+
+
+@contextlib.contextmanager
+def store_lock(store: Path):
+    """Hold the OS lock of ``store`` (``flock`` on ``.NAME.lock`` beside it, holding the PID).
+
+    Raises
+    ------
+    SweepError
+        Another process holds it; the message names the store and that process's PID.
+    """
+    path = store.parent / f".{store.name}.lock"
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as err:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            if err.errno in (errno.EAGAIN, errno.EACCES):
+                raise SweepError(f"{store} is in use by another geardyn sweep (PID {holder}); wait for it to "
+                                 "finish, or choose another store", parameter="store") from None
+            raise
+        try:                                   # the file we locked must still be the one at `path`
+            same = os.fstat(fd).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)                    # while still locked: a waiting opener re-checks the inode
+        os.close(fd)
+
+
+def _store_bytes(spec: SweepSpec) -> int:
+    n_cases = math.prod(spec.shape())
+    per_case = 8 * len(SCALARS) + 1 + 4 * ERROR_LENGTH + 64 + 4 * _n_samples(spec) * len(spec.store.signals)
+    return n_cases * per_case
+
+
+def _check_disk(spec: SweepSpec, store: Path) -> None:
+    """Refuse a sweep whose uncompressed results would not fit on the store's disk."""
+    need = _store_bytes(spec)
+    free = shutil.disk_usage(store.parent).free
+    if need > free:
+        raise SweepError(f"{store}: the sweep's {math.prod(spec.shape())} cases need up to {need / 1e9:.3g} GB, "
+                         f"the disk has {free / 1e9:.3g} GB free; fewer cases, a shorter duration or fewer "
+                         "signals", parameter="store")
+
+
+def _array(group, name, shape, dtype, chunks, dims, fill, attrs=None, values=None):
+    arr = group.create_array(name, shape=shape, dtype=dtype, chunks=chunks, fill_value=fill)
+    arr.attrs.update({"_ARRAY_DIMENSIONS": list(dims), **(attrs or {})})
+    if values is not None:
+        arr[...] = values
+    return arr
+
+
+def _create_skeleton(spec: SweepSpec, inputs_json: str, path: Path) -> None:
+    """The store's metadata and coordinates only: no case chunk is written (unwritten chunks read as
+    their fill value: status 0 = pending, NaN, empty strings), so any grid size costs nothing here."""
+    import zarr
+
     from geardyn import __version__
 
-    ds = xr.Dataset(data, coords={**coords, "time": ("time", time_coord, {"units": "s"})},
-                    attrs={"sweep_json": spec.model_dump_json(), "geardyn_version": __version__})
-    return ds
+    coords = spec.coordinates()
+    shape = spec.shape()
+    n = _n_samples(spec)
+    group = zarr.open_group(str(path), mode="w-", zarr_format=2)
+    group.attrs.update({"sweep_json": spec.model_dump_json(), "inputs_json": inputs_json,
+                        "inputs_sha256": _digest(inputs_json), "geardyn_version": __version__})
+    for name, values in coords.items():
+        arr = np.asarray(values)
+        _array(group, name, arr.shape, arr.dtype, arr.shape, (name,), None, values=arr)
+    t = spec.simulation.transient_s + (np.arange(n) + 1) / spec.simulation.sample_rate_Hz
+    _array(group, "time", (n,), "f8", (n,), ("time",), None, {"units": "s"}, values=t)
+    one = (1,) * len(AXES)
+    _array(group, "status", shape, "i1", one, AXES, None, {"meaning": "0 pending, 1 done, 2 failed"})
+    _array(group, "error", shape, f"<U{ERROR_LENGTH}", one, AXES, None)
+    _array(group, "checksum", shape, "S64", one, AXES, None,
+           {"meaning": "SHA-256 (hex) of the case's stored values, in the order of sweep.case_values"})
+    attrs = {"wall_time_s": {"units": "s"}, "tvms_mean_N_per_m": {"units": "N/m"},
+             "tvms_min_N_per_m": {"units": "N/m"}, "tvms_reduction_max_percent": {"units": "%"},
+             "mesh_force_max_N": {"units": "N"}, "mesh_force_min_N": {"units": "N"},
+             "contact_loss_fraction": {"meaning": "share of samples with a half mesh out of contact"}}
+    for name in SCALARS:
+        _array(group, name, shape, "f8", one, AXES, np.nan, attrs.get(name))
+    for sig, unit in (("dte", "m"), ("acceleration", "m/s^2")):
+        if sig in spec.store.signals:
+            _array(group, sig, shape + (n,), "f4", one + (n,), AXES + ("time",), np.nan, {"units": unit})
 
 
-def _chunks(ds):
-    enc = {}
-    for name, var in ds.data_vars.items():
-        enc[name] = {"chunks": tuple(1 for _ in AXES) + tuple(var.shape[len(AXES):])}
-    return enc
-
-
-def _open_or_create(spec: SweepSpec, store: Path, resume: bool):
-    import xarray as xr
-
-    leftover = store.with_name(store.name + ".creating")
-    if leftover.exists():                      # a run killed while creating the store
-        import shutil
-
-        shutil.rmtree(leftover)
-    if store.exists():
-        if not resume:
-            raise GeardynError(f"{store} exists: resume it, or choose another store", parameter="resume")
-        ds = xr.open_zarr(store, consolidated=False)
-        if ds.attrs.get("sweep_json") != spec.model_dump_json():
-            raise GeardynError(f"{store} holds a different sweep; it cannot be resumed with this sweep file")
-        status = ds["status"].values.copy()
-        ds.close()
-        return status
-    ds = _skeleton(spec)
-    tmp = store.with_name(store.name + ".creating")
-    ds.to_zarr(tmp, mode="w", encoding=_chunks(ds), consolidated=False, zarr_format=2)
-    tmp.rename(store)                          # the store appears whole or not at all
-    return ds["status"].values.copy()
-
-
-def _write_case(group, spec: SweepSpec, pos: tuple, result: dict):
-    """Write one case's region through the open zarr group; the status marker last (the commit)."""
+def case_values(spec: SweepSpec, result: dict) -> dict:
+    """The values of one case as stored (dtype of the store), in checksum order."""
     n = _n_samples(spec)
     failed = "error" in result
-    group["wall_time_s"][pos] = result.get("wall_time_s", np.nan)
-    group["error"][pos] = result.get("error", "")[:200]
-    for name in SCALARS + INDICATORS:
-        group[name][pos] = np.nan if failed else result[name]
+    out = {"wall_time_s": np.float64(result.get("wall_time_s", np.nan)),
+           "error": np.array(result.get("error", "")[:ERROR_LENGTH], dtype=f"<U{ERROR_LENGTH}")}
+    for name in SCALARS[1:]:
+        out[name] = np.float64(np.nan if failed else result[name])
     for sig in spec.store.signals:
         row = np.full(n, np.nan, dtype="f4")
         if not failed:
             row[:] = np.asarray(result[sig], dtype="f4")[:n]
-        group[sig][pos] = row
-    group["status"][pos] = STATUS_FAILED if failed else STATUS_DONE
+        out[sig] = row
+    return out
+
+
+def _checksum(values: dict, status: int) -> bytes:
+    h = hashlib.sha256(bytes([status]))
+    for name in sorted(values):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(values[name]).tobytes())
+    return h.hexdigest().encode()
+
+
+def _write_case(arrays, spec: SweepSpec, pos: tuple, result: dict) -> None:
+    """Write one case's region; its checksum, then the status marker last (the commit)."""
+    status = STATUS_FAILED if "error" in result else STATUS_DONE
+    values = case_values(spec, result)
+    for name, v in values.items():
+        arrays[name][pos] = v
+    arrays["checksum"][pos] = _checksum(values, status)
+    arrays["status"][pos] = status
+
+
+def _read_case(arrays, spec: SweepSpec, pos: tuple) -> dict:
+    out = {"wall_time_s": np.float64(arrays["wall_time_s"][pos]),
+           "error": np.array(arrays["error"][pos], dtype=f"<U{ERROR_LENGTH}")}
+    for name in SCALARS[1:]:
+        out[name] = np.float64(arrays[name][pos])
+    for sig in spec.store.signals:
+        out[sig] = np.asarray(arrays[sig][pos], dtype="f4")
+    return out
+
+
+def _case_intact(arrays, spec: SweepSpec, pos: tuple, status: int) -> bool:
+    try:
+        values = _read_case(arrays, spec, pos)
+        stored = bytes(arrays["checksum"][pos])
+    except Exception:  # noqa: BLE001 - an unreadable (corrupt) chunk is what this looks for
+        return False
+    return stored == _checksum(values, status)
+
+
+def _open_group(store: Path):
+    """The store's zarr group, attributes and status array, each failure one clear error."""
+    import zarr
+
+    if store.is_dir() and not any(store.iterdir()):
+        raise SweepError(f"{store}: an empty folder, not a sweep store; remove it or choose another store",
+                         parameter="store")
+    try:
+        group = zarr.open_group(str(store), mode="r+", zarr_format=2)
+        attrs = dict(group.attrs)
+    except Exception as err:  # noqa: BLE001 - zarr raises several kinds for a broken store
+        raise SweepError(f"{store}: not a readable geardyn sweep store ({type(err).__name__}: "
+                         f"{str(err).splitlines()[0] if str(err) else 'unreadable metadata'})", parameter="store") from None
+    if "inputs_json" not in attrs or "status" not in group.array_keys():
+        raise SweepError(f"{store}: not a geardyn sweep store (no recorded inputs); it cannot be resumed",
+                         parameter="store")
+    try:
+        status = group["status"][...]
+    except Exception as err:  # noqa: BLE001
+        raise SweepError(f"{store}: the status of its cases is unreadable (a corrupt chunk: {type(err).__name__}); "
+                         "the store cannot be resumed", parameter="store") from None
+    return group, attrs, np.asarray(status)
+
+
+def _open_or_create(spec: SweepSpec, inputs_json: str, store: Path, resume: bool):
+    """The zarr group and the status array of the store (created when new). Called under the lock."""
+    leftover = store.with_name(store.name + ".creating")
+    if leftover.exists():                      # a run killed while creating the store (we hold the lock)
+        shutil.rmtree(leftover)
+    if store.exists():
+        if not resume:
+            raise SweepError(f"{store} exists: resume it, or choose another store", parameter="resume")
+        group, attrs, status = _open_group(store)
+        if attrs.get("inputs_sha256") != _digest(inputs_json):
+            what = _differences(json.loads(attrs["inputs_json"]), json.loads(inputs_json))
+            raise SweepError(f"{store} holds a sweep with other inputs ({what or 'the store is damaged'}); "
+                             "it cannot be resumed with these", parameter="resume")
+        return group, status
+    _check_disk(spec, store)
+    _create_skeleton(spec, inputs_json, leftover)
+    leftover.rename(store)                     # the store appears whole or not at all
+    group, _, status = _open_group(store)
+    return group, status
+
+
+def verify_sweep(store, *, repair: bool = True) -> list[int]:
+    """Check every finished case of a store against its checksum.
+
+    Parameters
+    ----------
+    store : path of the ``.zarr`` directory
+    repair : bool
+        Mark the corrupt cases pending, so that a resume recomputes them.
+
+    Returns
+    -------
+    list of int
+        Flat (C-order) indices of the corrupt cases.
+    """
+    store = Path(store)
+    _check_store_path(store)
+    if not store.exists():
+        raise SweepError(f"{store}: no such store", parameter="store")
+    with store_lock(store):
+        group, attrs, status = _open_group(store)
+        spec = SweepSpec.model_validate_json(attrs["sweep_json"])
+        return _verify(group, spec, status, repair)
+
+
+def _verify(group, spec: SweepSpec, status, repair: bool) -> list[int]:
+    arrays = {name: group[name] for name in group.array_keys()}
+    bad = []
+    for i in np.flatnonzero(status != STATUS_PENDING):
+        pos = tuple(int(x) for x in np.unravel_index(i, status.shape))
+        if not _case_intact(arrays, spec, pos, int(status[pos])):
+            bad.append(int(i))
+            if repair:
+                arrays["status"][pos] = STATUS_PENDING
+                status[pos] = STATUS_PENDING
+    return bad
+
+
+def stored_spec(store) -> SweepSpec:
+    """The sweep a store was created for, from its recorded inputs (no sweep file needed)."""
+    store = Path(store)
+    _, attrs, _ = _open_group(store)
+    return SweepSpec.model_validate_json(attrs["sweep_json"])
+
+
+# ---------------------------------------------------------------------------------------- the run
+
+def _connect(scheduler: str, timeout: float):
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=timeout)
+    except Exception as err:  # noqa: BLE001 - OSError, TimeoutError, ValueError for a bad address
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise SweepError(f"cannot reach the dask scheduler at {scheduler} within {timeout:g} s ({reason})",
+                         parameter="scheduler") from None
+
+
+def _batch_size(pending: int, workers: int, batch: int | None) -> int:
+    """Cases per task: ``batch``, or enough to amortise the per-task overhead while every worker
+    still gets about four tasks (load balance, and a resume loses at most a batch per worker)."""
+    if batch is not None:
+        return max(1, int(batch))
+    return max(1, min(8, math.ceil(pending / (4 * max(1, workers)))))
 
 
 def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str | None = None,
               resume: bool = False, progress: Callable[[float], None] | None = None, client=None,
-              serial: bool = False) -> SweepReport:
+              serial: bool = False, retry_failed: bool = False, batch: int | None = None,
+              connect_timeout: float = 5.0) -> SweepReport:
     """Run every pending case of ``spec`` and store it in the Zarr ``store``.
 
     Parameters
     ----------
     spec : SweepSpec
     store : path of the ``.zarr`` directory
+        Its folder must exist. One run at a time holds a store (:func:`store_lock`).
     workers : int
-        Worker processes of the default ``LocalCluster`` (one thread each).
+        Worker processes of the default ``LocalCluster`` (one thread each, on 127.0.0.1, no dashboard).
     scheduler : str, optional
-        Address of a running scheduler (``tcp://host:port``) instead of a local cluster.
+        Address of a running scheduler (``tcp://host:port``) instead of a local cluster; connected
+        to before the store is touched.
     resume : bool
-        Continue an existing store: finished and failed cases are kept, the rest run.
+        Continue an existing store made from the same inputs: intact finished and failed cases are
+        kept (a case whose checksum does not match is recomputed), the rest run.
     progress : callable, optional
         Called with the fraction of cases done, in ``[0, 1]``, after each case.
     client : distributed.Client, optional
         Use this client (tests).
     serial : bool
         No Dask at all: run the cases one after the other in this process.
+    retry_failed : bool
+        With ``resume``: run the failed cases again too.
+    batch : int, optional
+        Cases per Dask task (default: :func:`_batch_size`).
+    connect_timeout : float
+        [s] to reach ``scheduler``.
+
+    Raises
+    ------
+    SweepError
+        The store's folder is missing, the store is held by another run, holds other inputs, is
+        damaged or would not fit on the disk; the scheduler cannot be reached.
+    CaseError
+        The base case cannot be loaded, or the settings are ones ``simulate`` refuses.
     """
     store = Path(store)
     t0 = time.perf_counter()
-    status = _open_or_create(spec, store, resume)
-    cases = spec.cases()
+    _check_store_path(store)
+    case = _base_case(spec)
+    _check_settings(spec, case=case)
+    inputs = sweep_inputs(spec)
+    inputs_json = _inputs_json(inputs)
+    own_client = None
+    if not serial and client is None and scheduler:
+        client = own_client = _connect(scheduler, connect_timeout)      # before the store is touched
+    try:
+        with store_lock(store):
+            return _run_locked(spec, store, inputs_json, t0, workers=workers, resume=resume, progress=progress,
+                               client=client, serial=serial, retry_failed=retry_failed, batch=batch)
+    finally:
+        if own_client is not None:
+            own_client.close()
+
+
+def _run_locked(spec, store, inputs_json, t0, *, workers, resume, progress, client, serial, retry_failed, batch):
+    group, status = _open_or_create(spec, inputs_json, store, resume)
+    recomputed = _verify(group, spec, status, repair=True) if resume else []
     shape = status.shape
-    pending = [(i, c) for i, c in enumerate(cases) if status.flat[i] == STATUS_PENDING]
-    report = SweepReport(len(cases), 0, 0, len(cases) - len(pending), 0.0)
-    spec_json = spec.model_dump_json()
-
-    import zarr
-
-    group = zarr.open_group(str(store), mode="r+", zarr_format=2)
+    flat = status.reshape(-1)
+    retried = np.flatnonzero(flat == STATUS_FAILED) if retry_failed else np.array([], dtype=int)
+    todo = np.flatnonzero((flat == STATUS_PENDING) | np.isin(np.arange(flat.size), retried))
+    total = flat.size
+    report = SweepReport(total, 0, 0, total - todo.size, 0.0, recomputed=len(recomputed), retried=len(retried))
     arrays = {name: group[name] for name in group.array_keys()}
+    kept_failed = int(np.sum(flat == STATUS_FAILED)) - len(retried)
 
     def record(i, result):
-        pos = np.unravel_index(i, shape)
-        _write_case(arrays, spec, tuple(int(x) for x in pos), result)
+        pos = tuple(int(x) for x in np.unravel_index(i, shape))
+        _write_case(arrays, spec, pos, result)
         if "error" in result:
             report.failed += 1
         else:
             report.done += 1
         report.case_times_s.append(result.get("wall_time_s", np.nan))
         if progress is not None:
-            progress((report.done + report.failed + report.skipped) / len(cases))
+            progress((report.done + report.failed + report.skipped) / total)
 
-    if serial:
-        for i, c in pending:
-            record(i, run_case(spec_json, c, i))
+    if todo.size == 0:                         # nothing left: no cluster is started
+        pass
+    elif serial:
+        for i in todo:
+            record(int(i), run_case(inputs_json, spec.case_at(int(i)), int(i)))
     else:
-        from distributed import Client, LocalCluster, as_completed
-
-        own_cluster = own_client = None
-        if client is None:
-            if scheduler:
-                client = own_client = Client(scheduler)
-            else:
-                own_cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=40)
-                client = own_client = Client(own_cluster)
-        try:
-            futures = {client.submit(run_case, spec_json, c, i, key=f"geardyn-case-{i}-{store.name}", retries=2,
-                                     pure=False): i for i, c in pending}
-            for fut in as_completed(futures):
-                i = futures[fut]
-                try:
-                    result = fut.result()
-                except Exception as err:  # noqa: BLE001 - a lost or crashed worker, after retries
-                    result = {"error": f"{type(err).__name__}: {err}", "wall_time_s": np.nan}
-                record(i, result)
-        finally:
-            if own_client is not None:
-                own_client.close()
-            if own_cluster is not None:
-                own_cluster.close()
+        _run_dask(spec, store, inputs_json, todo, record, report, workers=workers, client=client, batch=batch)
+    report.kept_failed = kept_failed
     report.wall_time_s = time.perf_counter() - t0
     return report
+
+
+def _run_dask(spec, store, inputs_json, todo, record, report, *, workers, client, batch):
+    from distributed import Client, LocalCluster, as_completed
+
+    own_cluster = own_client = None
+    if client is None:
+        own_cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                                   scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+        client = own_client = Client(own_cluster)
+    try:
+        n_workers = len(client.scheduler_info().get("workers", {})) or (workers or 1)
+        size = _batch_size(todo.size, n_workers, batch)
+        report.batch_size = size
+        # keys unique to these inputs, this store and this run: two sweeps on one scheduler, or a
+        # rerun of the same one, never share a key (and so never a result)
+        token = f"{_digest(inputs_json)[:16]}-{_digest(str(store.resolve()))[:8]}-{uuid.uuid4().hex[:8]}"
+        futures = {}
+        for start in range(0, todo.size, size):
+            items = [(int(i), spec.case_at(int(i))) for i in todo[start:start + size]]
+            fut = client.submit(run_batch, inputs_json, items, key=f"geardyn-case-{token}-{items[0][0]}",
+                                retries=2, pure=False)
+            futures[fut] = items
+        for fut in as_completed(futures):
+            try:
+                results = fut.result()
+            except Exception as err:  # noqa: BLE001 - a lost or crashed worker, after retries
+                results = [(i, {"error": f"{type(err).__name__}: {err}", "wall_time_s": np.nan})
+                           for i, _ in futures[fut]]
+            for i, result in results:
+                record(i, result)
+            fut.release()
+    finally:
+        if own_client is not None:
+            own_client.close()
+        if own_cluster is not None:
+            own_cluster.close()
 
 
 def open_sweep(store):

@@ -42,6 +42,8 @@ FLAGS = {
     "harmonics": "--harmonics",
     "pitch_deviation": "--fpb-um",
     "profile_deviation": "--ffa-um",
+    "store": "--out",
+    "scheduler": "--scheduler",
 }
 
 COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from geardyn.cli._common import add_progress_option, positive_int, progress_bar
@@ -10,26 +11,56 @@ from geardyn.errors import GeardynError
 
 def add_parser(sub) -> None:
     pw = sub.add_parser("sweep", help="fault sweeps on dask.distributed into a Zarr dataset")
-    pw.add_argument("sweep", help="sweep file (TOML) or built-in sweep name, e.g. 'paper-grid'")
-    pw.add_argument("--out", required=True, metavar="DIR.zarr", help="the Zarr store")
+    pw.add_argument("sweep", nargs="?", help="sweep file (TOML) or built-in sweep name, e.g. 'paper-grid'")
+    pw.add_argument("--out", metavar="DIR.zarr", help="the Zarr store (its folder must exist)")
     group = pw.add_mutually_exclusive_group()
     group.add_argument("--workers", type=positive_int, help="worker processes of the local cluster (2)")
     group.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use a running dask scheduler")
-    pw.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
+    pw.add_argument("--resume", action="store_true", help="continue an interrupted sweep (corrupt cases are "
+                    "recomputed)")
+    pw.add_argument("--retry-failed", action="store_true", help="with --resume: run the failed cases again")
+    pw.add_argument("--verify", metavar="DIR.zarr", help="check every stored case against its checksum and "
+                    "recompute the corrupt ones (no sweep file needed)")
+    pw.add_argument("--batch", type=positive_int, metavar="N", help="cases per Dask task (default: automatic)")
     add_progress_option(pw)
     pw.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from geardyn.sweep import load_sweep, run_sweep
-
-    spec = load_sweep(args.sweep)
-    out = Path(args.out)
+def _store(text: str) -> Path:
+    out = Path(text)
     if out.suffix != ".zarr":
-        raise GeardynError(f"--out {out}: the store must be a .zarr directory")
+        raise GeardynError(f"{out}: the store must be a .zarr directory", parameter="store")
+    return out
+
+
+def run(args) -> int:
+    from geardyn.sweep import load_sweep, run_sweep, stored_spec, verify_sweep
+
+    if args.verify:
+        if args.sweep or args.out or args.resume:
+            raise GeardynError("--verify STORE takes no sweep file, --out or --resume")
+        out = _store(args.verify)
+        bad = verify_sweep(out)
+        print(f"{out}: {len(bad)} corrupt case(s) found" + (", recomputing" if bad else ""), file=sys.stderr)
+        spec = stored_spec(out)
+        resume = True
+    else:
+        if not args.sweep or not args.out:
+            raise GeardynError("give a sweep file and --out DIR.zarr (or --verify DIR.zarr)")
+        if args.retry_failed and not args.resume:
+            raise GeardynError("--retry-failed goes with --resume")
+        out = _store(args.out)
+        spec = load_sweep(args.sweep)
+        resume = args.resume
     with progress_bar(args, "sweep", total=1.0) as callback:
-        report = run_sweep(spec, out, workers=args.workers or 2, scheduler=args.scheduler, resume=args.resume,
-                           progress=callback)
-    print(f"{out}: {report.done} cases done, {report.failed} failed, {report.skipped} kept from before, "
+        report = run_sweep(spec, out, workers=args.workers or 2, scheduler=args.scheduler, resume=resume,
+                           progress=callback, retry_failed=args.retry_failed, batch=args.batch)
+    extra = "".join([f", {report.recomputed} corrupt recomputed" if report.recomputed else "",
+                     f", {report.retried} failed retried" if report.retried else ""])
+    print(f"{out}: {report.done} cases done, {report.failed} failed, {report.skipped} kept from before{extra}, "
           f"of {report.total}; {report.wall_time_s:.1f} s")
+    if report.total and report.failed + report.kept_failed == report.total:
+        print(f"geardyn: error: {out}: every case failed; the stored errors say why "
+              "(e.g. xarray.open_zarr(...)['error'])", file=sys.stderr)
+        return 1
     return 0
