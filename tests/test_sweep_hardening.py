@@ -271,24 +271,24 @@ def test_large_grid_is_checked_against_the_disk_and_built_lazily(tmp_path):
 
     from geardyn.sweep import _create_skeleton, _inputs_json, _store_bytes, sweep_inputs
 
-    # 100 s at 1 MHz, two float32 signals: 800 MB a case; 4000 cases are 3.2 TB
-    huge = SweepSpec.model_validate({"case": "paper", "simulation": {"duration_s": 100, "transient_s": 0.1,
+    # 1 s at 1 MHz, two float32 signals: 8 MB a case; 400 000 cases are 3.2 TB
+    huge = SweepSpec.model_validate({"case": "paper", "simulation": {"duration_s": 1, "transient_s": 0.1,
                                                                       "sample_rate_Hz": 1e6},
                                      "axes": {"crack_percent": list(range(40)), "input_torque_Nm":
-                                              [float(t) for t in range(100, 200)]}})
+                                              [float(t) for t in range(100, 10100)]}})
     assert _store_bytes(huge) > shutil.disk_usage(tmp_path).free
     with pytest.raises(SweepError, match="need up to .* GB, the disk has"):
         run_sweep(huge, tmp_path / "huge.zarr", serial=True)
     assert not (tmp_path / "huge.zarr").exists()
     # the skeleton of a grid whose full arrays would be ~16 GB in memory writes only metadata
     big = huge.model_copy(update={"axes": huge.axes.model_copy(update={"crack_percent": [0.0, 1.0],
-                                                                         "input_torque_Nm": [100.0, 200.0]})})
-    assert _store_bytes(big) > 3e9
+                                                                         "input_torque_Nm": huge.axes.input_torque_Nm[:1000]})})
+    assert _store_bytes(big) > 15e9
     _create_skeleton(big, _inputs_json(sweep_inputs(big)), tmp_path / "big.zarr")
     size = sum(f.stat().st_size for f in (tmp_path / "big.zarr").rglob("*") if f.is_file())
     assert size < 20e6, size                   # the time coordinate (8 MB) and metadata, no case chunk
     ds = open_sweep(tmp_path / "big.zarr")
-    assert ds["dte"].shape[-1] == 100_000_000 and int(ds["status"].max()) == STATUS_PENDING
+    assert ds["dte"].shape[-1] == 1_000_000 and int(ds["status"].max()) == STATUS_PENDING
 
 
 # --- item 7: an unreachable scheduler, settings simulate refuses -------------------------------------

@@ -63,6 +63,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from geardyn.errors import CaseError, GeardynError, GeardynWarning
+from geardyn.io.case import parse_toml, read_toml
 
 __all__ = ["SweepSpec", "SweepError", "load_sweep", "open_sweep", "run_case", "run_batch", "run_sweep",
            "sweep_inputs", "verify_sweep", "AXES"]
@@ -150,34 +151,6 @@ class SweepSpec(_Spec):
 def builtin_sweeps() -> list[str]:
     folder = resources.files("geardyn") / "data" / "sweeps"
     return sorted(p.name.removesuffix(".toml") for p in folder.iterdir() if p.name.endswith(".toml"))
-
-
-def read_toml(path: Path, what: str) -> dict:
-    """Read a TOML file with one clear :class:`CaseError` for any unreadable content.
-
-    Refuses binary and non-UTF-8 files, invalid TOML and TOML nested too deeply to parse.
-    """
-    try:
-        raw = path.read_bytes()
-    except OSError as err:
-        raise CaseError(f"{path}: cannot read the {what} ({err.strerror})") from None
-    if b"\0" in raw:
-        raise CaseError(f"{path}: a binary file, not a TOML {what}")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as err:
-        raise CaseError(f"{path}: not UTF-8 text (byte {err.start}); a {what} is UTF-8 TOML") from None
-    return parse_toml(text, str(path))
-
-
-def parse_toml(text: str, source: str) -> dict:
-    """``tomllib.loads`` with a one-line :class:`CaseError` for invalid or too deeply nested TOML."""
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise CaseError(f"{source}: not valid TOML: {err}") from None
-    except RecursionError:
-        raise CaseError(f"{source}: not valid TOML: nested too deeply") from None
 
 
 def load_sweep(name_or_path) -> SweepSpec:

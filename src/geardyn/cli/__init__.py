@@ -8,11 +8,14 @@ traceback. ``docs/cli.md`` is the reference.
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import warnings
 
 from geardyn.cli import analyze, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
-from geardyn.cli._common import EXIT_USAGE, Parser
+from geardyn.cli._common import EXIT_USAGE, Parser, check_output
 from geardyn.errors import GeardynError
 
 __all__ = ["FLAGS", "build_parser", "main"]
@@ -46,6 +49,10 @@ FLAGS = {
     "scheduler": "--scheduler",
 }
 
+#: Output options checked before any computation: (command, option) -> kind of path.
+OUTPUTS = {"out": "file", "csv": "file", "plot": "figure"}
+OUTPUT_KINDS = {("reproduce", "out"): "dir", ("sweep", "out"): None}     # the sweep checks its store itself
+
 COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep)
 
 
@@ -70,25 +77,62 @@ def _message(err: GeardynError) -> str:
     return f"{flag}: {err}" if flag else str(err)
 
 
+def _check_outputs(args) -> None:
+    for option, default in OUTPUTS.items():
+        kind = OUTPUT_KINDS.get((args.command, option), default)
+        value = getattr(args, option, None)
+        if value and kind:
+            check_output(value, f"--{option}", kind)
+
+
+def _terminate(signum, frame):
+    # unwind like an exception, so that write_atomic's clean-up removes its temporary file
+    raise SystemExit(128 + signum)
+
+
+@contextlib.contextmanager
+def _signal_cleanup():
+    """SIGTERM and SIGHUP unwind the stack (SIGINT already does, as KeyboardInterrupt), for the
+    duration of one command; the previous handlers are restored after it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, _terminate) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 def main(argv=None) -> int:
     """Entry point of the ``geardyn`` console script; returns the exit code.
 
-    The only place that changes global state: the non-interactive matplotlib backend, and warnings
-    printed once per run as one ``geardyn: warning:`` line each.
+    The only place that changes global state: the non-interactive matplotlib backend, warnings
+    printed once per run as one ``geardyn: warning:`` line each, and SIGTERM/SIGHUP handlers that
+    unwind (so no temporary file is left) while a command runs.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     args = build_parser().parse_args(argv)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _signal_cleanup():
             warnings.simplefilter("once")
             warnings.showwarning = _show_warning
+            _check_outputs(args)
             return args.func(args)
     except GeardynError as err:
         print(f"geardyn: error: {_message(err)}", file=sys.stderr)
         return EXIT_USAGE
+    except MemoryError:
+        print("geardyn: error: out of memory: the run is too large for this machine (a shorter duration, a "
+              "lower sample rate or fewer cases)", file=sys.stderr)
+        return EXIT_USAGE
     except BrokenPipeError:
         return 0
+    except KeyboardInterrupt:
+        print("geardyn: interrupted", file=sys.stderr)
+        return 130
 
 

@@ -9,11 +9,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 from pathlib import Path
 
 from geardyn.errors import GeardynError
-from geardyn.io.results import json_default, write_atomic
+from geardyn.io.results import json_default, json_safe, write_atomic
 
 __all__ = [
     "EXIT_USAGE",
@@ -21,6 +22,7 @@ __all__ = [
     "add_fault_options",
     "add_fault_placement",
     "add_progress_option",
+    "check_output",
     "cli_faults",
     "float_list",
     "positive_int",
@@ -66,8 +68,40 @@ def float_list(text: str) -> list[float]:
 
 
 def print_json(obj) -> None:
-    """Print ``obj`` as indented JSON (NumPy scalars and arrays allowed)."""
-    print(json.dumps(obj, indent=2, default=json_default))
+    """Print ``obj`` as indented, strict JSON (NumPy scalars and arrays allowed; NaN and inf as null)."""
+    print(json.dumps(json_safe(obj), indent=2, default=json_default, allow_nan=False))
+
+
+def _figure_formats() -> set[str]:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    return set(FigureCanvasAgg(Figure()).get_supported_filetypes())
+
+
+def check_output(path, flag: str, kind: str = "file") -> None:
+    """Refuse an output path that cannot be written, before any computation.
+
+    ``kind``: ``"file"`` (its folder must exist and it must not be a folder), ``"figure"`` (also a
+    suffix matplotlib writes, or none for PNG) or ``"dir"`` (a folder, created when missing, that
+    must not be an existing file).
+    """
+    path = Path(path)
+    if kind == "dir":
+        if path.exists() and not path.is_dir():
+            raise GeardynError(f"{flag} {path}: an existing file; the output is a folder")
+        return
+    if path.is_dir():
+        raise GeardynError(f"{flag} {path}: a folder; give a file name")
+    if not path.parent.is_dir():
+        raise GeardynError(f"{flag} {path}: the folder {path.parent} does not exist")
+    if not os.access(path.parent, os.W_OK):
+        raise GeardynError(f"{flag} {path}: the folder {path.parent} is not writable")
+    if kind == "figure" and path.suffix:
+        formats = _figure_formats()
+        if path.suffix.lstrip(".").lower() not in formats:
+            raise GeardynError(f"{flag} {path}: unknown figure format {path.suffix!r} "
+                               f"(one of {', '.join(sorted(formats))})")
 
 
 def wrote(path) -> None:

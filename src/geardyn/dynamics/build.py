@@ -151,9 +151,11 @@ class GearBody:
     ``None`` computes them from the geometry. Support values apply to each body (half).
     """
 
-    mass: float | None = bounded(None, gt=0, le=1e5, unit="kg")
-    polar_inertia: float | None = bounded(None, gt=0, le=1e5, unit="kg m^2")
-    diametral_inertia: float | None = bounded(None, gt=0, le=1e5, unit="kg m^2")
+    # lower bounds: a 1 mg body, 1e-12 kg m^2; below them the mass matrix is numerically singular
+    # next to the 1e9 N/m supports (natural frequencies above 1e7 Hz) and the eigen-solve fails
+    mass: float | None = bounded(None, ge=1e-6, le=1e5, unit="kg")
+    polar_inertia: float | None = bounded(None, ge=1e-12, le=1e5, unit="kg m^2")
+    diametral_inertia: float | None = bounded(None, ge=1e-12, le=1e5, unit="kg m^2")
     support_stiffness: float = bounded(1e9, gt=0, le=1e14, unit="N/m")
     support_damping: float = bounded(1e5, ge=0, le=1e9, unit="N s/m")
     tilt_stiffness: float = bounded(1e7, gt=0, le=1e12, unit="N m/rad")

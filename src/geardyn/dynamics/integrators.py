@@ -33,6 +33,10 @@ __all__ = [
     "stable_step",
 ]
 
+#: Largest output rate [Hz] and record length [samples] of a run: 1e7 samples of the 48-DOF train
+#: are ~4 GB of displacements and velocities, the most a workstation holds comfortably.
+MAX_SAMPLE_RATE = 1e7
+MAX_SAMPLES = 1e7
 METHODS = ("rk4", "dopri54", "scipy-rk45", "scipy-dop853", "scipy-lsoda")
 
 
@@ -46,11 +50,17 @@ def check_run(duration: float, transient: float, sample_rate: float, max_mesh_fr
     """
     if not np.isfinite(sample_rate) or not sample_rate > 0:
         raise GeardynError(f"sample rate {sample_rate:g} Hz: must be finite and > 0", parameter="sample_rate")
+    if sample_rate > MAX_SAMPLE_RATE:
+        raise GeardynError(f"sample rate {sample_rate:g} Hz: at most {MAX_SAMPLE_RATE:g} Hz", parameter="sample_rate")
     if max_mesh_frequency is not None and sample_rate < 2.5 * max_mesh_frequency:
         raise GeardynError(f"sample rate {sample_rate:g} Hz is too low for the {max_mesh_frequency:g} Hz mesh "
                            f"frequency (at least {2.5 * max_mesh_frequency:g} Hz)", parameter="sample_rate")
     if not np.isfinite(duration) or duration * sample_rate < 2:
         raise GeardynError(f"duration {duration:g} s: must be finite and hold at least two samples",
+                           parameter="duration")
+    if duration * sample_rate > MAX_SAMPLES:
+        raise GeardynError(f"duration {duration:g} s at {sample_rate:g} Hz: {duration * sample_rate:.3g} samples, "
+                           f"at most {MAX_SAMPLES:g} (the response of every DOF is held in memory)",
                            parameter="duration")
     if not np.isfinite(transient) or transient < 0:
         raise GeardynError(f"transient {transient:g} s: must be finite and >= 0", parameter="transient")

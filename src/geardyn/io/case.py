@@ -42,7 +42,9 @@ __all__ = [
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: "2" for a number or true for a torque is refused, not coerced (a TOML integer is a
+    # valid float); NaN and inf are refused everywhere
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class MaterialSpec(_Spec):
@@ -256,6 +258,34 @@ _CASE_KEYS = {
 }
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """Read a TOML file with one clear :class:`CaseError` for any unreadable content.
+
+    Refuses binary and non-UTF-8 files, invalid TOML and TOML nested too deeply to parse.
+    """
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise CaseError(f"{path}: cannot read the {what} ({err.strerror})") from None
+    if b"\0" in raw:
+        raise CaseError(f"{path}: a binary file, not a TOML {what}")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise CaseError(f"{path}: not UTF-8 text (byte {err.start}); a {what} is UTF-8 TOML") from None
+    return parse_toml(text, str(path))
+
+
+def parse_toml(text: str, source: str) -> dict:
+    """``tomllib.loads`` with a one-line :class:`CaseError` for invalid or too deeply nested TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError(f"{source}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise CaseError(f"{source}: not valid TOML: nested too deeply") from None
+
+
 def builtin_cases() -> list[str]:
     """Names of the cases shipped with geardyn (usable wherever a case file is accepted)."""
     folder = resources.files("geardyn") / "data" / "cases"
@@ -272,17 +302,14 @@ def load_case(name_or_path: str | Path) -> Case:
     """
     path = Path(name_or_path)
     if path.is_file():
-        text, source = path.read_text(encoding="utf-8"), str(path)
+        data, source = read_toml(path, "case file"), str(path)
     elif str(name_or_path) in builtin_cases():
         res = resources.files("geardyn") / "data" / "cases" / f"{name_or_path}.toml"
-        text, source = res.read_text(encoding="utf-8"), f"built-in case '{name_or_path}'"
+        source = f"built-in case '{name_or_path}'"
+        data = parse_toml(res.read_text(encoding="utf-8"), source)
     else:
         raise CaseError(
             f"no case file or built-in case named '{name_or_path}' (built-in: {', '.join(builtin_cases())})")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise CaseError(f"{source}: not valid TOML: {err}") from None
     return parse_case(data, source)
 
 

@@ -141,9 +141,32 @@ def _pick(names: list[str], channel, source: str) -> int:
     return names.index(channel)
 
 
+def _numeric(values, source: str, what: str) -> np.ndarray:
+    """``values`` as a float array, or a :class:`MeasuredDataError` naming the first bad entry."""
+    arr = np.asarray(values)
+    if arr.dtype.kind in "biuf":
+        return arr.astype(float)
+    try:
+        return arr.astype(float)
+    except (TypeError, ValueError):
+        bad = next((v for v in arr.ravel() if not _is_number(v)), arr.ravel()[0] if arr.size else "")
+        raise MeasuredDataError(f"{source}: {what} holds a value that is not a number ({bad!r})") from None
+
+
+def _is_number(v) -> bool:
+    try:
+        float(v)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
 def _rate_from_time(t, source: str) -> float:
-    dt = np.diff(np.asarray(t, dtype=float))
-    if dt.size == 0 or np.any(dt <= 0) or np.ptp(dt) > 1e-6 * np.mean(dt):
+    t = _numeric(t, source, "the time column")
+    if t.size < 2:
+        raise MeasuredDataError(f"{source}: {t.size} sample(s); a record needs at least 16")
+    dt = np.diff(t)
+    if np.any(dt <= 0) or np.ptp(dt) > 1e-6 * np.mean(dt):
         raise MeasuredDataError(f"{source}: the time column is not uniformly increasing")
     return float(1.0 / np.mean(dt))
 
@@ -160,12 +183,14 @@ def _read_csv(path: Path, channel, fs):
     data_cols = [c for c in cols if c != time_col]
     if not data_cols:
         raise MeasuredDataError(f"{path}: no data column")
+    if len(df) < 16:
+        raise MeasuredDataError(f"{path}: {len(df)} data row(s); a record needs at least 16 samples")
     name = data_cols[_pick(data_cols, channel, str(path))]
     rate = fs or (_rate_from_time(df[time_col].to_numpy(), str(path)) if time_col else None)
     unit = ""
     if "[" in name and name.endswith("]"):
         unit = name[name.rindex("[") + 1:-1]
-    return df[name].to_numpy(dtype=float), rate, name, unit
+    return _numeric(df[name].to_numpy(), f"{path} [{name}]", "the column"), rate, name, unit
 
 
 def _read_wav(path: Path, channel, fs):
@@ -190,20 +215,36 @@ def _read_numpy(path: Path, channel, fs):
     except Exception as err:  # noqa: BLE001
         raise MeasuredDataError(f"{path}: not a readable NumPy file ({err})") from None
     if isinstance(obj, np.ndarray):
+        if obj.ndim not in (1, 2):
+            raise MeasuredDataError(f"{path}: a {obj.ndim}-D array; a record is 1-D (samples) or 2-D "
+                                    "(samples x channels)")
+        if obj.dtype.kind not in "biuf":
+            raise MeasuredDataError(f"{path}: an array of {obj.dtype} values, not numbers")
         data = np.atleast_2d(obj.T).T if obj.ndim == 1 else obj
         names = [str(i) for i in range(data.shape[1])]
         i = _pick(names, channel, str(path))
         return data[:, i].astype(float), fs, names[i], ""
     with obj:
         names = [k for k in obj.files if k not in ("fs", "sample_rate", "t", "time")]
+        if not names:
+            raise MeasuredDataError(f"{path}: no data array (only {', '.join(obj.files) or 'nothing'})")
         name = names[_pick(names, channel, str(path))]
         rate = fs
         for key in ("fs", "sample_rate"):
             if rate is None and key in obj.files:
-                rate = float(obj[key])
+                value = obj[key]
+                if value.ndim != 0 or value.dtype.kind not in "biuf":
+                    raise MeasuredDataError(f"{path}: {key} must be one number [Hz] (got a {value.dtype} array "
+                                            f"of shape {value.shape})")
+                rate = float(value)
         if rate is None and ("t" in obj.files or "time" in obj.files):
             rate = _rate_from_time(obj["t" if "t" in obj.files else "time"], str(path))
-        return obj[name].astype(float).ravel(), rate, name, ""
+        data = obj[name]
+        if data.ndim != 1:           # a 2-D array is channels, not one record end to end
+            raise MeasuredDataError(f"{path}: {name} has shape {data.shape}; store one 1-D array per channel")
+        if data.dtype.kind not in "biuf":
+            raise MeasuredDataError(f"{path}: {name} holds {data.dtype} values, not numbers")
+        return data.astype(float), rate, name, ""
 
 
 def _netcdf_labels(ds) -> dict[str, list[str]]:
@@ -230,12 +271,14 @@ def _read_netcdf(path: Path, channel, fs):
     import xarray as xr
 
     try:
-        ds = xr.open_dataset(path)
+        ds = xr.open_dataset(path, decode_times=False)      # CF "seconds since ..." stays a number
     except Exception as err:  # noqa: BLE001
         raise MeasuredDataError(f"{path}: not a readable NetCDF file ({err})") from None
     with ds:
         labels = _netcdf_labels(ds)
         names = list(labels)
+        if not names:
+            raise MeasuredDataError(f"{path}: no data variable")
         if channel is not None and ":" in str(channel):      # variable:coordinate label, e.g. displacement:stage1.gear.L.y
             var, label = str(channel).split(":", 1)
             if var not in names:
@@ -260,8 +303,23 @@ def _read_netcdf(path: Path, channel, fs):
             label = ""
         rate = fs
         if rate is None and "time" in da.coords:
-            rate = _rate_from_time(da["time"].values, str(path))
+            rate = _rate_from_time(da["time"].values * _time_unit(da["time"].attrs.get("units", "s"), path),
+                                   str(path)) if da["time"].size > 1 else _rate_from_time(da["time"].values, str(path))
         return da.values.astype(float), rate, name, _label_unit(str(da.attrs.get("units", "")), label)
+
+
+_CF_UNITS = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3, "millisecond": 1e-3,
+             "milliseconds": 1e-3, "us": 1e-6, "microsecond": 1e-6, "microseconds": 1e-6, "minute": 60.0,
+             "minutes": 60.0, "min": 60.0, "hour": 3600.0, "hours": 3600.0, "h": 3600.0, "day": 86400.0,
+             "days": 86400.0}
+
+
+def _time_unit(units: str, path) -> float:
+    """Seconds per unit of a time coordinate: plain ``s``, or CF ``<unit> since <date>``."""
+    word = str(units).split(" since ")[0].strip().lower() or "s"
+    if word not in _CF_UNITS:
+        raise MeasuredDataError(f"{path}: time in {units!r}; expected seconds (or CF '<unit> since <date>')")
+    return _CF_UNITS[word]
 
 
 def _read_tdms(path: Path, channel, fs):
@@ -274,6 +332,8 @@ def _read_tdms(path: Path, channel, fs):
     except Exception as err:  # noqa: BLE001
         raise MeasuredDataError(f"{path}: not a readable TDMS file ({err})") from None
     chans = [c for g in f.groups() for c in g.channels()]
+    if not chans:
+        raise MeasuredDataError(f"{path}: no channel")
     names = [f"{c.group_name}/{c.name}" for c in chans]
     short = [c.name for c in chans]
     if channel is not None and not str(channel).lstrip("-").isdigit() and channel not in names and channel in short:
@@ -285,6 +345,8 @@ def _read_tdms(path: Path, channel, fs):
     return c[:].astype(float), rate, f"{c.group_name}/{c.name}", str(c.properties.get("unit_string", ""))
 
 
+#: Sample rates accepted [Hz]: a millihertz (one sample in 17 minutes) to a gigahertz.
+MIN_RATE, MAX_RATE = 1e-3, 1e9
 READERS = {".csv": _read_csv, ".txt": _read_csv, ".wav": _read_wav, ".npy": _read_numpy, ".npz": _read_numpy,
            ".nc": _read_netcdf, ".nc4": _read_netcdf, ".tdms": _read_tdms}
 
@@ -333,13 +395,18 @@ def read_signal(path, channel=None, sample_rate: float | None = None, unit: str 
     path = Path(path)
     if not path.is_file():
         raise MeasuredDataError(f"{path}: no such file")
+    if sample_rate is not None and not (np.isfinite(sample_rate) and MIN_RATE <= sample_rate <= MAX_RATE):
+        raise MeasuredDataError(f"sample rate {sample_rate:g} Hz: allowed {MIN_RATE:g} Hz to {MAX_RATE:g} Hz",
+                                parameter="read_signal.sample_rate")
     reader = READERS.get(path.suffix.lower())
     if reader is None:
         raise MeasuredDataError(f"{path}: unknown format {path.suffix!r} (readable: {', '.join(sorted(READERS))})")
     x, rate, name, file_unit = reader(path, channel, sample_rate)
-    if rate is None or not rate > 0:
+    if rate is None:
         raise MeasuredDataError(f"{path}: the file gives no sample rate; give it explicitly (sample_rate)",
                                 parameter="read_signal.sample_rate")
+    if not (np.isfinite(rate) and MIN_RATE <= rate <= MAX_RATE):
+        raise MeasuredDataError(f"{path}: the file's sample rate {rate:g} Hz is outside {MIN_RATE:g}-{MAX_RATE:g} Hz")
     file_unit = file_unit.strip()
     if unit and file_unit and unit.strip() != file_unit:
         same = unit_info(unit) == unit_info(file_unit)
