@@ -40,8 +40,8 @@ def _toml(d, prefix=""):
 
 
 def _cli(*args, cwd=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "geardyn.cli", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
+    return subprocess.run([sys.executable, "-m", "geardyn.cli", *map(str, args)], check=False, capture_output=True,
+                          text=True, cwd=cwd, timeout=timeout)
 
 
 def _one_error_line(proc, *needles):

@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from importlib import resources
 from pathlib import Path
 
@@ -163,7 +162,7 @@ def test_output_path_checked_before_the_run(tmp_path, monkeypatch, capsys):
 def test_full_disk_is_one_line(tmp_path, monkeypatch, capsys):
     import errno
 
-    import geardyn.io.results as results
+    from geardyn.io import results
 
     def full(src, dst):
         raise OSError(errno.ENOSPC, "No space left on device", str(dst))

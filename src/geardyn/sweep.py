@@ -50,7 +50,6 @@ import math
 import os
 import shutil
 import time
-import tomllib
 import uuid
 import warnings
 from collections.abc import Callable
@@ -65,8 +64,18 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 from geardyn.errors import CaseError, GeardynError, GeardynWarning
 from geardyn.io.case import parse_toml, read_toml
 
-__all__ = ["SweepSpec", "SweepError", "load_sweep", "open_sweep", "run_case", "run_batch", "run_sweep",
-           "sweep_inputs", "verify_sweep", "AXES"]
+__all__ = [
+    "AXES",
+    "SweepError",
+    "SweepSpec",
+    "load_sweep",
+    "open_sweep",
+    "run_batch",
+    "run_case",
+    "run_sweep",
+    "sweep_inputs",
+    "verify_sweep",
+]
 
 AXES = ("stage", "crack_percent", "pitting", "faulty_gear", "half", "input_speed_rpm", "input_torque_Nm",
         "noise_level", "sensor")
