@@ -3,6 +3,7 @@
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -33,6 +34,15 @@ def _files(tmp: Path) -> dict:
     f["tiny_mass"] = tmp / "tiny_mass.toml"
     assert "mass_kg = 2\n" in PAPER
     f["tiny_mass"].write_text(PAPER.replace("mass_kg = 2\n", "mass_kg = 1e-300\n", 1))
+    f["module_str"] = tmp / "module_str.toml"
+    f["module_str"].write_text(PAPER.replace("normal_module_mm = 2\n", 'normal_module_mm = "2"\n', 1))
+    f["torque_bool"] = tmp / "torque_bool.toml"
+    f["torque_bool"].write_text(PAPER.replace("input_torque_Nm = 200", "input_torque_Nm = true"))
+    f["phase_nan"] = tmp / "phase_nan.toml"
+    f["phase_nan"].write_text(PAPER.replace("[material]", "[dynamics]\ntransmission_error_um = [1.0]\n"
+                                            "transmission_error_phase_deg = [nan]\n\n[material]", 1))
+    f["npz_2d"] = tmp / "two_d.npz"
+    np.savez(f["npz_2d"], a=np.ones((64, 2)), fs=1000.0)
     f["existing"] = tmp / "existing_file"
     f["existing"].write_text("x")
     f["folder"] = tmp / "folder.png"
@@ -119,8 +129,16 @@ TABLE = [
     (["analyze", "{npz_fs_str}"], "fs_str.npz"),
     (["analyze", "{tdms_empty}", "--fs", "1000"], "empty.tdms"),
     (["analyze", "{nc_empty}", "--fs", "1000"], "empty.nc"),
-    (["analyze", "{csv_header}"], "header.csv"),
-    (["analyze", "{csv_one_row}"], "one_row.csv"),
+    (["analyze", "{csv_header}"], "header.csv: 0 data row"),
+    (["analyze", "{csv_one_row}"], "one_row.csv: 1 data row"),
+    # silent nonsense that is now refused (item 10)
+    (["simulate", "{module_str}", *FAST], "normal_module_mm = '2'"),
+    (["simulate", "{torque_bool}", *FAST], "input_torque_Nm = True"),
+    (["simulate", "{phase_nan}", *FAST], "transmission_error_phase_deg"),
+    (["stiffness", "paper", "--stage", "1", "--groove-widths", "2,-1", "--positions", "8", "--slices", "4"],
+     "--groove-widths"),
+    (["analyze", "{npz_2d}"], "shape (64, 2)"),
+    (["analyze", "{signal}", "--fs", "1000", "--unit", "mm", "--input", "acceleration"], "--input acceleration"),
 ]
 
 
@@ -130,7 +148,7 @@ def files(tmp_path_factory):
     return tmp, _files(tmp)
 
 
-@pytest.mark.parametrize("argv, needle", TABLE, ids=[" ".join(a[:1] + a[-2:]) for a, _ in TABLE])
+@pytest.mark.parametrize("argv, needle", TABLE, ids=[f"{a[0]}: {n}" for a, n in TABLE])
 def test_user_error_is_one_line(files, argv, needle, capsys):
     tmp, f = files
     args = [a.format(tmp=tmp, **f) for a in argv]
@@ -139,12 +157,14 @@ def test_user_error_is_one_line(files, argv, needle, capsys):
     except SystemExit as exit_:                # argparse's own errors
         code = exit_.code
     err = capsys.readouterr().err
+    created = (tmp / "missing").exists()      # no command creates a missing output folder
+    shutil.rmtree(tmp / "missing", ignore_errors=True)
     lines = [line for line in err.splitlines() if line.startswith("geardyn: error:")]
+    assert not created
     assert code == 2, err
     assert len(lines) == 1, err
     assert needle in lines[0], lines[0]
     assert "Traceback" not in err
-    assert not (tmp / "missing").exists()
 
 
 def test_output_path_checked_before_the_run(tmp_path, monkeypatch, capsys):
@@ -227,3 +247,37 @@ def test_cf_time_coordinate_gives_the_rate(files):
 
     _, f = files
     assert read_signal(f["nc_cf_time"], "a").sample_rate == pytest.approx(1000.0, rel=1e-9)
+
+
+def test_uint8_wav_has_no_dc_offset(tmp_path):
+    # 8-bit WAV is offset binary (128 = 0): a sine read back has zero mean, not 0.5
+    from scipy.io import wavfile
+
+    from geardyn.io.measured import read_signal
+
+    x = np.round(128 + 100 * np.sin(2 * np.pi * np.arange(800) / 40)).astype(np.uint8)
+    wavfile.write(tmp_path / "u8.wav", 8000, x)
+    rec = read_signal(tmp_path / "u8.wav")
+    # 20 whole periods: the mean of the rounded sine is within 1/128 of zero (rounding), vs 0.5 before
+    assert abs(rec.samples.mean()) < 1 / 128
+    assert rec.samples.max() == pytest.approx(100 / 128, abs=1 / 128)
+
+
+@pytest.mark.parametrize("replace, cause", [
+    (("youngs_modulus_GPa = 206", "youngs_modulus_GPa = 0.01"), "mean mesh stiffness"),   # ~4e4 N/m
+    (("input_torque_Nm = 200", "input_torque_Nm = 9000000"), "more than the normal module"),
+])
+def test_meaningless_design_warns_with_its_cause(tmp_path, capsys, replace, cause):
+    case = tmp_path / "absurd.toml"
+    assert replace[0] in PAPER
+    case.write_text(PAPER.replace(*replace))
+    assert main(["simulate", str(case), *FAST, "--json"]) == 0
+    warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("geardyn: warning:")]
+    assert any(cause in line for line in warned), warned
+
+
+def test_plausible_design_does_not_warn(capsys):
+    from geardyn.train import Train
+
+    train = Train.from_case("paper")
+    assert train.check_plausible(train.simulate(0.01, 0.0)) == []

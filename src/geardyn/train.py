@@ -323,8 +323,41 @@ class Train:
         else:
             out = integrate(model, duration, sample_rate, transient=transient, method=method, rtol=rtol,
                             contact_loss=model.options.contact_loss, progress=progress, **kwargs)
-        return SimulationResult(model=model, time=out.time, q=out.q, delta=out.delta, force=out.force,
-                                sample_rate=sample_rate, method=out.method, dt=out.dt, steps=out.steps,
-                                wall_time_s=out.wall_time_s, case_title=self.title,
-                                case_json=self.case.model_dump_json() if self.case is not None else "",
-                                transient=transient)
+        result = SimulationResult(model=model, time=out.time, q=out.q, delta=out.delta, force=out.force,
+                                  sample_rate=sample_rate, method=out.method, dt=out.dt, steps=out.steps,
+                                  wall_time_s=out.wall_time_s, case_title=self.title,
+                                  case_json=self.case.model_dump_json() if self.case is not None else "",
+                                  transient=transient)
+        self.check_plausible(result)
+        return result
+
+    #: Mesh stiffness [N/m] outside which a design is physically meaningless for steel gears: the
+    #: softest plastic micro-gears reach ~1e6 N/m per mesh, the stiffest large industrial meshes
+    #: ~1e11 N/m; a factor of ten beyond that is a unit slip, not a gear.
+    PLAUSIBLE_STIFFNESS = (1e6, 1e12)
+
+    def check_plausible(self, result) -> list[str]:
+        """Warn (:class:`GeardynWarning`, naming the cause) when the results are physically meaningless:
+        a mean mesh stiffness outside :attr:`PLAUSIBLE_STIFFNESS`, or a DTE larger than one normal
+        module (the teeth would have to pass through each other). Returns the messages."""
+        import warnings
+
+        from geardyn.errors import GeardynWarning
+
+        messages = []
+        low, high = self.PLAUSIBLE_STIFFNESS
+        for st in self.stages:
+            meshes = result.stage_meshes(st.index)
+            k = sum(result.model.meshes[i].mean_stiffness for i in meshes)
+            if not low <= k <= high:
+                messages.append(f"{st.name}: mean mesh stiffness {k:.3g} N/m is outside {low:g}-{high:g} N/m; "
+                                "the design is not a physical gear pair (check the units of the case)")
+            dte = float(np.max(np.abs(result.stage_dte(st.index))))
+            module = st.geometry.pinion.normal_module
+            if not dte <= module:
+                messages.append(f"{st.name}: the DTE reaches {dte * 1e3:.3g} mm, more than the normal module "
+                                f"{module * 1e3:g} mm; the teeth would pass through each other, so the load or the "
+                                "stiffness is meaningless")
+        for m in messages:
+            warnings.warn(m, GeardynWarning, stacklevel=3)
+        return messages

@@ -38,9 +38,25 @@ def add_parser(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _check_stiffness(stage, mean: float) -> None:
+    """The plausibility warning of :meth:`geardyn.train.Train.check_plausible`, for the stiffness alone."""
+    import warnings
+
+    from geardyn.errors import GeardynWarning
+    from geardyn.train import Train
+
+    low, high = Train.PLAUSIBLE_STIFFNESS
+    if not low <= mean <= high:
+        warnings.warn(f"{stage.name}: mean mesh stiffness {mean:.3g} N/m is outside {low:g}-{high:g} N/m; the design "
+                      "is not a physical gear pair (check the units of the case)", GeardynWarning, stacklevel=2)
+
+
 def _groove_study(args, stages) -> int:
     from geardyn.reproduction.tables import groove_width_study
 
+    negative = [w for w in args.groove_widths if not w >= 0]
+    if negative:
+        raise GeardynError(f"--groove-widths: a relief-groove width is >= 0 mm (got {negative[0]:g})")
     out = []
     for stage in stages:
         if stage.geometry.kind != "herringbone":
@@ -85,6 +101,7 @@ def run(args) -> int:
         k = stage.mesh_stiffness(slices=args.slices, positions=args.positions, periods=periods,
                                  hertz=args.hertz, faults=faults)
         summary = k.summary()
+        _check_stiffness(stage, k.mean)
         summary["window"] = f"one revolution of the {member}" if args.revolution else "one mesh period"
         if faults:
             summary["faults"] = [f.describe(stage.geometry.kind) for f in faults]

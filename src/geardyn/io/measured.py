@@ -204,7 +204,9 @@ def _read_wav(path: Path, channel, fs):
     names = [str(i) for i in range(data.shape[1])]
     i = _pick(names, channel, str(path))
     x = data[:, i].astype(float)
-    if np.issubdtype(data.dtype, np.integer):
+    if data.dtype == np.uint8:                 # 8-bit WAV is offset binary: 128 is zero
+        x = (x - 128.0) / 128.0
+    elif np.issubdtype(data.dtype, np.integer):
         x /= np.iinfo(data.dtype).max
     return x, fs or float(rate), names[i], ""
 
