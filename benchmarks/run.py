@@ -206,13 +206,14 @@ def bench_dynamics() -> dict:
 
 
 def bench_sweep() -> dict:
-    """16-case sweep on a LocalCluster with 1 and with 2 worker processes (warm workers)."""
+    """16-case sweep on a LocalCluster: one case per task against batched tasks (1 worker, same run),
+    and the throughput of 2 workers (warm workers)."""
     import shutil
     import tempfile
 
     from distributed import Client, LocalCluster
 
-    from geardyn.sweep import SweepSpec, run_case, run_sweep
+    from geardyn.sweep import SweepSpec, _inputs_json, run_case, run_sweep, sweep_inputs
 
     spec = SweepSpec.model_validate({
         "case": "paper", "simulation": {"duration_s": 0.2, "transient_s": 0.05, "sample_rate_Hz": 20000},
@@ -221,34 +222,50 @@ def bench_sweep() -> dict:
     serial = run_sweep(spec, tmp / "serial.zarr", serial=True, progress=None)   # also warms this process
     serial = run_sweep(spec, tmp / "serial2.zarr", serial=True, progress=None)
     case_time = float(np.mean(serial.case_times_s))
-    walls, computes = {}, {}
-    for n in (1, 2):
+    cases = len(spec.cases())
+    inputs = _inputs_json(sweep_inputs(spec))
+    runs = {}
+
+    def one(label, n, batch, repeats=2):
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                           silence_logs=50) as cluster, Client(cluster) as client:
-            client.run(run_case, spec.model_dump_json(), spec.cases()[0], 0)          # warm every worker
-            rep = run_sweep(spec, tmp / f"w{n}.zarr", client=client, progress=None)
-            walls[n], computes[n] = rep.wall_time_s, float(np.sum(rep.case_times_s))
+            client.run(run_case, inputs, spec.cases()[0], 0)          # warm every worker
+            best = None
+            for k in range(repeats):                                    # the best of the repeats
+                rep = run_sweep(spec, tmp / f"{label}{k}.zarr", client=client, progress=None, batch=batch)
+                overhead = (rep.wall_time_s - float(np.sum(rep.case_times_s)) / n) / cases
+                if best is None or overhead < best[1]:
+                    best = (rep, overhead)
+            runs[label] = best
+
+    one("unbatched", 1, 1)
+    one("batched", 1, None)
+    one("two", 2, None)
     shutil.rmtree(tmp)
-    cases = len(spec.cases())
-    overhead = (walls[1] - computes[1]) / cases          # wall time not spent computing cases, per case
-    worker_case = computes[1] / cases
+    (r1, o1), (rb, ob), (r2, _) = runs["unbatched"], runs["batched"], runs["two"]
+    worker_case = float(np.mean(rb.case_times_s))
     return {
         "name": "sweep",
         "title": f"{cases}-case sweep (0.25 s simulated per case, paper train), LocalCluster of worker processes",
         "rows": [
             ("serial, in-process", f"{serial.wall_time_s:.1f} s", f"mean case {case_time:.2f} s"),
-            ("1 worker", f"{walls[1]:.1f} s", f"{cases / walls[1]:.2f} cases/s"),
-            ("2 workers", f"{walls[2]:.1f} s", f"{cases / walls[2]:.2f} cases/s"),
-            ("throughput 2 workers / 1 worker", f"{walls[1] / walls[2]:.2f}x", "target >= 1.7x (2 cores)"),
-            ("Dask overhead per case (1 worker: wall - compute)", f"{overhead * 1e3:.0f} ms",
-             f"{overhead / worker_case * 100:.1f} % of a case ({worker_case:.2f} s in the worker); target < 5 %"),
+            ("1 worker, 1 case per task", f"{r1.wall_time_s:.1f} s", f"{cases / r1.wall_time_s:.2f} cases/s"),
+            (f"1 worker, {rb.batch_size} cases per task", f"{rb.wall_time_s:.1f} s",
+             f"{cases / rb.wall_time_s:.2f} cases/s"),
+            (f"2 workers, {r2.batch_size} cases per task", f"{r2.wall_time_s:.1f} s",
+             f"{cases / r2.wall_time_s:.2f} cases/s"),
+            ("throughput 2 workers / 1 worker (batched)", f"{rb.wall_time_s / r2.wall_time_s:.2f}x",
+             "target >= 1.7x (2 cores)"),
+            ("overhead per case, 1 case per task (wall - compute, incl. store creation)", f"{o1 * 1e3:.0f} ms",
+             f"{o1 / worker_case * 100:.1f} % of a case"),
+            (f"overhead per case, {rb.batch_size} cases per task", f"{ob * 1e3:.0f} ms",
+             f"{ob / worker_case * 100:.1f} % of a case ({worker_case:.2f} s in the worker); target < 5 %"),
+            ("overhead batched / unbatched", f"{ob / o1:.2f}", "same run, same workers"),
             ("worker case time / serial case time", f"{worker_case / case_time:.2f}",
              "a worker process computes a case more slowly than the warm serial process"),
         ],
     }
 
-
-from modal import bench_modal  # benchmarks/modal.py (issue 17)
 
 BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics, "sweep": bench_sweep,
               "modal": bench_modal}
