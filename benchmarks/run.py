@@ -223,27 +223,34 @@ def bench_sweep() -> dict:
     serial = run_sweep(spec, tmp / "serial2.zarr", serial=True, progress=None)
     case_time = float(np.mean(serial.case_times_s))
     cases = len(spec.cases())
-    inputs = _inputs_json(sweep_inputs(spec))
+    # short cases (20 ms simulated), where a fixed per-task cost weighs most
+    short = spec.model_copy(update={"simulation": spec.simulation.model_copy(update={"duration_s": 0.02,
+                                                                                      "transient_s": 0.0})})
     runs = {}
 
-    def one(label, n, batch, repeats=2):
+    def one(label, sweep, n, batch, repeats=2):
+        inputs = _inputs_json(sweep_inputs(sweep))
         with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                           silence_logs=50) as cluster, Client(cluster) as client:
-            client.run(run_case, inputs, spec.cases()[0], 0)          # warm every worker
+            client.run(run_case, inputs, sweep.cases()[0], 0)          # warm every worker
             best = None
             for k in range(repeats):                                    # the best of the repeats
-                rep = run_sweep(spec, tmp / f"{label}{k}.zarr", client=client, progress=None, batch=batch)
+                rep = run_sweep(sweep, tmp / f"{label}{k}.zarr", client=client, progress=None, batch=batch)
                 overhead = (rep.wall_time_s - float(np.sum(rep.case_times_s)) / n) / cases
                 if best is None or overhead < best[1]:
                     best = (rep, overhead)
             runs[label] = best
 
-    one("unbatched", 1, 1)
-    one("batched", 1, None)
-    one("two", 2, None)
+    one("unbatched", spec, 1, 1)
+    one("batched", spec, 1, None)
+    one("two", spec, 2, None)
+    one("short_unbatched", short, 1, 1)
+    one("short_batched", short, 1, None)
     shutil.rmtree(tmp)
     (r1, o1), (rb, ob), (r2, _) = runs["unbatched"], runs["batched"], runs["two"]
+    (_, so1), (sb, sob) = runs["short_unbatched"], runs["short_batched"]
     worker_case = float(np.mean(rb.case_times_s))
+    short_case = float(np.mean(sb.case_times_s))
     return {
         "name": "sweep",
         "title": f"{cases}-case sweep (0.25 s simulated per case, paper train), LocalCluster of worker processes",
@@ -261,11 +268,17 @@ def bench_sweep() -> dict:
             (f"overhead per case, {rb.batch_size} cases per task", f"{ob * 1e3:.0f} ms",
              f"{ob / worker_case * 100:.1f} % of a case ({worker_case:.2f} s in the worker); target < 5 %"),
             ("overhead batched / unbatched", f"{ob / o1:.2f}", "same run, same workers"),
+            ("short cases (0.02 s simulated): overhead per case, 1 case per task", f"{so1 * 1e3:.0f} ms",
+             f"{so1 / short_case * 100:.1f} % of a case ({short_case:.2f} s)"),
+            (f"short cases: overhead per case, {sb.batch_size} cases per task", f"{sob * 1e3:.0f} ms",
+             f"{sob / short_case * 100:.1f} % of a case; batched / unbatched {sob / so1:.2f}"),
             ("worker case time / serial case time", f"{worker_case / case_time:.2f}",
              "a worker process computes a case more slowly than the warm serial process"),
         ],
     }
 
+
+from modal import bench_modal  # benchmarks/modal.py (issue 17)
 
 BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics, "sweep": bench_sweep,
               "modal": bench_modal}
