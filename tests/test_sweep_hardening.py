@@ -372,3 +372,21 @@ def test_missing_folder_is_not_created_and_nothing_left_starts_no_cluster(tmp_pa
     monkeypatch.setattr(distributed, "LocalCluster", no_cluster)
     report = run_sweep(spec, store, resume=True, workers=2)
     assert report.skipped == 1 and report.done == 0
+
+
+def test_verify_needs_no_sweep_or_case_file(tmp_path):
+    # --verify recomputes from the inputs the store recorded: the case file may be gone
+    case = _case_file(tmp_path, 206)
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(_toml({"case": "mycase.toml", "simulation": TINY}))
+    store = tmp_path / "v.zarr"
+    run_sweep(load_sweep(sweep), store, serial=True)
+    good = open_sweep(store).load()
+    case.unlink()
+    sweep.unlink()
+    _chunk(store, "acceleration", (0,) * 10).write_bytes(b"not a chunk")
+    proc = _cli("sweep", "--verify", store, "--workers", "1", "--no-progress")
+    assert proc.returncode == 0 and "1 corrupt case(s) found" in proc.stderr, proc.stderr
+    np.testing.assert_array_equal(open_sweep(store).load()["acceleration"].values, good["acceleration"].values)
+    proc = _cli("sweep", "--verify", tmp_path / "nothere.zarr")
+    _one_error_line(proc, "--verify", "no such store")

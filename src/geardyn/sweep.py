@@ -73,6 +73,7 @@ __all__ = [
     "run_batch",
     "run_case",
     "run_sweep",
+    "stored_inputs",
     "sweep_inputs",
     "verify_sweep",
 ]
@@ -626,9 +627,13 @@ def _verify(group, spec: SweepSpec, status, repair: bool) -> list[int]:
 
 def stored_spec(store) -> SweepSpec:
     """The sweep a store was created for, from its recorded inputs (no sweep file needed)."""
-    store = Path(store)
-    _, attrs, _ = _open_group(store)
-    return SweepSpec.model_validate_json(attrs["sweep_json"])
+    return stored_inputs(store)[0]
+
+
+def stored_inputs(store) -> tuple[SweepSpec, dict]:
+    """The sweep a store was created for and its resolved inputs (:func:`sweep_inputs`), as recorded."""
+    _, attrs, _ = _open_group(Path(store))
+    return SweepSpec.model_validate_json(attrs["sweep_json"]), json.loads(attrs["inputs_json"])
 
 
 # ---------------------------------------------------------------------------------------- the run
@@ -655,7 +660,7 @@ def _batch_size(pending: int, workers: int, batch: int | None) -> int:
 def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str | None = None,
               resume: bool = False, progress: Callable[[float], None] | None = None, client=None,
               serial: bool = False, retry_failed: bool = False, batch: int | None = None,
-              connect_timeout: float = 5.0) -> SweepReport:
+              connect_timeout: float = 5.0, inputs: dict | None = None) -> SweepReport:
     """Run every pending case of ``spec`` and store it in the Zarr ``store``.
 
     Parameters
@@ -683,6 +688,9 @@ def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str
         Cases per Dask task (default: :func:`_batch_size`).
     connect_timeout : float
         [s] to reach ``scheduler``.
+    inputs : dict, optional
+        The resolved inputs (:func:`sweep_inputs`) to use instead of loading ``spec.case`` again,
+        e.g. those a store recorded (:func:`stored_inputs`), so a store is completed without its files.
 
     Raises
     ------
@@ -695,9 +703,9 @@ def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str
     store = Path(store)
     t0 = time.perf_counter()
     _check_store_path(store)
-    case = _base_case(spec)
-    _check_settings(spec, case=case)
-    inputs = sweep_inputs(spec)
+    if inputs is None:
+        _check_settings(spec, case=_base_case(spec))
+        inputs = sweep_inputs(spec)
     inputs_json = _inputs_json(inputs)
     own_client = None
     if not serial and client is None and scheduler:

@@ -34,15 +34,19 @@ def _store(text: str) -> Path:
 
 
 def run(args) -> int:
-    from geardyn.sweep import load_sweep, run_sweep, stored_spec, verify_sweep
+    from geardyn.sweep import load_sweep, run_sweep, stored_inputs, verify_sweep
 
+    inputs = None
     if args.verify:
         if args.sweep or args.out or args.resume:
             raise GeardynError("--verify STORE takes no sweep file, --out or --resume")
         out = _store(args.verify)
-        bad = verify_sweep(out)
+        try:
+            bad = verify_sweep(out)
+            spec, inputs = stored_inputs(out)      # recomputed from what the store recorded, no file needed
+        except GeardynError as err:
+            raise GeardynError(f"--verify: {err}") from None
         print(f"{out}: {len(bad)} corrupt case(s) found" + (", recomputing" if bad else ""), file=sys.stderr)
-        spec = stored_spec(out)
         resume = True
     else:
         if not args.sweep or not args.out:
@@ -54,7 +58,7 @@ def run(args) -> int:
         resume = args.resume
     with progress_bar(args, "sweep", total=1.0) as callback:
         report = run_sweep(spec, out, workers=args.workers or 2, scheduler=args.scheduler, resume=resume,
-                           progress=callback, retry_failed=args.retry_failed, batch=args.batch)
+                           progress=callback, retry_failed=args.retry_failed, batch=args.batch, inputs=inputs)
     extra = "".join([f", {report.recomputed} corrupt recomputed" if report.recomputed else "",
                      f", {report.retried} failed retried" if report.retried else ""])
     print(f"{out}: {report.done} cases done, {report.failed} failed, {report.skipped} kept from before{extra}, "
