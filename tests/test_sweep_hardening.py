@@ -335,9 +335,12 @@ def test_cases_are_batched_into_fewer_tasks(tmp_path):
         seen = client.run_on_scheduler(keys)
     assert report.batch_size == 2 and report.done == 4
     assert len(seen) == 2, seen                # four cases in two tasks
-    for name in ("dte", "acceleration", "kurtosis"):
+    from geardyn.sweep import SCALARS
+
+    for name in ("status", "dte", "acceleration") + SCALARS[1:]:     # batched writes store the same values
         np.testing.assert_array_equal(open_sweep(tmp_path / "batched.zarr")[name].values,
-                                      open_sweep(tmp_path / "serial.zarr")[name].values)
+                                      open_sweep(tmp_path / "serial.zarr")[name].values, err_msg=name)
+    assert verify_sweep(tmp_path / "batched.zarr") == []             # and checksums that match them
 
 
 # --- item 11: no dashboard, no created folders, no cluster for nothing --------------------------------
