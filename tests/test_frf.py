@@ -208,3 +208,19 @@ def test_cli_frf_json_and_plot(tmp_path, capsys):
         st["iso"]["resonance_mesh_frequency_Hz"] / st["mesh_mode"]["frequency_Hz"])
     assert png.stat().st_size > 10000
     assert main(["frf", "paper", "--speeds", "0:100:10"]) == 2
+
+
+def test_in_process_nonlinear_runs_against_the_frf(paper):
+    # The report's in-process speed runs (no Dask): at 3000 rpm the teeth stay in contact and the
+    # f_m line of the stage-1 DTE equals the linearised response within 5 % (the bound; the
+    # nonlinear model differs only by its parametric terms beyond first order); at 10000 rpm, above
+    # the speed where the linear mesh force turns negative, the nonlinear run loses contact.
+    from geardyn.dynamics.frf import nonlinear_speed_runs, speed_response
+
+    model = paper.dynamic_model()
+    resp = speed_response(model, np.array([3000.0, 10000.0]), 1800.0)
+    nl = nonlinear_speed_runs(paper, resp, 1, duration=0.1, transient=0.05)
+    i = resp.stages.index(1)
+    assert nl.contact_loss_fraction[0] == 0 and nl.dte_fm[0] == pytest.approx(abs(resp.mesh_line_dte[0, i, 0]),
+                                                                                rel=0.05)
+    assert resp.contact_loss()[1, i] and nl.contact_loss_fraction[1] > 0

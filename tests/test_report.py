@@ -12,7 +12,7 @@ import pytest
 
 from geardyn.cli import main
 
-TABLES = ("table1", "table3", "table4", "table7", "table8", "table9", "sidebands", "iso")
+TABLES = ("table1", "table3", "table4", "table7", "table8", "table9", "sidebands", "iso", "speed_sweep")
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +57,19 @@ def test_seed_trends_hold(report):
             assert x["count"] == 0
         else:
             assert x["count"] > 0 and x["spacing_Hz"] == pytest.approx(x["seed_spacing_Hz"], abs=1e-9)
+
+
+def test_speed_sweep_agrees_in_contact_and_parts_with_contact_loss(report):
+    # Where the nonlinear runs keep contact, their DTE line at f_m is the linear one within 5 % (the
+    # modal issue's bound); at the highest quick-report speed (11000 rpm, past the stage-1 mesh
+    # resonance where the linear force turns negative) the teeth separate.
+    _, r = report
+    rows = r["speed_sweep"]
+    in_contact = [x for x in rows if x["contact_loss_percent"] == 0]
+    assert len(in_contact) >= 2
+    for x in in_contact:
+        assert x["dte_fm_nonlinear_um"] == pytest.approx(x["dte_fm_linear_um"], rel=0.05)
+    assert rows[-1]["contact_loss_percent"] > 0
 
 
 def chromium():

@@ -228,6 +228,16 @@ class Train:
     def __repr__(self):
         return f"<Train '{self.title}': {len(self.stages)} stage(s)>"
 
+    def at_speed(self, input_speed: float) -> Train:
+        """The same train run at another input speed [rad/s] (every stage's speed scaled; torques kept)."""
+        import dataclasses
+
+        if not np.isfinite(input_speed) or not input_speed > 0:
+            raise GeardynError(f"input speed {input_speed:g} rad/s: must be finite and > 0", parameter="input_speed")
+        scale = input_speed / self.input_speed
+        stages = [dataclasses.replace(st, pinion_speed=st.pinion_speed * scale) for st in self.stages]
+        return Train(stages, self.options, self.title, self.case)
+
     def bodies_against_blanks(self, model) -> list[dict]:
         """Per gear of ``model``: the mass and polar inertia used against its blank's (a solid disc from
         the tip to the bore, :func:`geardyn.dynamics.model.half_inertia`), and its per-half supports."""

@@ -46,6 +46,7 @@ __all__ = [
     "iso_dynamic_factors",
     "linearise",
     "nonlinear_lines",
+    "nonlinear_speed_runs",
     "parse_range",
     "speed_response",
 ]
@@ -523,6 +524,40 @@ def nonlinear_lines(dataset, response: SpeedResponse, stage: int) -> NonlinearLi
     if not (np.all(np.isfinite(dte)) and np.all(np.isfinite(kv))):
         raise FRFError("the sweep has failed or pending cases: see its 'status' and 'error' variables")
     return NonlinearLines(speeds, stage, dte, kv, loss)
+
+
+def nonlinear_speed_runs(train, response: SpeedResponse, stage: int, duration: float = 0.3,
+                         transient: float = 0.1, sample_rate: float = 50000.0) -> NonlinearLines:
+    """Steady runs of the nonlinear model (contact loss on) at ``response``'s speeds, in this process.
+
+    The in-process counterpart of a ``geardyn sweep`` over ``input_speed_rpm`` read with
+    :func:`nonlinear_lines` (no Dask or Zarr needed). Each speed integrates ``transient`` [s] and
+    keeps ``duration`` [s] at ``sample_rate`` [Hz]; the DTE line at ``f_m`` is the exact DFT over the
+    longest whole number of the healthy train's common period, the dynamic factor the largest
+    stage mesh force over the static one.
+
+    Parameters
+    ----------
+    train : geardyn.Train
+    response : SpeedResponse
+        The linear response at the speeds to run (:func:`speed_response`).
+    stage : int
+    duration, transient, sample_rate : float
+    """
+    if stage not in response.stages:
+        raise FRFError(f"stage = {stage}: the response has stages {response.stages}", parameter="stage")
+    i = response.stages.index(stage)
+    options = train.dynamics_options(contact_loss=True)
+    dte, factor, loss = [], [], []
+    for n in response.speed_rpm:
+        run = train.at_speed(n * 2 * np.pi / 60).simulate(duration, transient, sample_rate, options=options)
+        meshes = run.stage_meshes(stage)
+        dte.append(abs(harmonic_amplitude(run.stage_dte(stage), sample_rate, response.mesh_frequency_per_rpm[i] * n,
+                                          1 / (response.base_frequency_per_rpm * n))))
+        factor.append(run.force[:, meshes].sum(axis=1).max() / response.static_force[i])
+        loss.append(np.mean(np.any(run.force[:, meshes] == 0.0, axis=1)))
+    return NonlinearLines(np.asarray(response.speed_rpm, dtype=float), stage, np.array(dte), np.array(factor),
+                          np.array(loss))
 
 
 def iso_dynamic_factors(train, speeds_rpm, pitch_deviation: float | None = None,

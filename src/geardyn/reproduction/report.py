@@ -45,11 +45,13 @@ __all__ = ["SETTINGS", "STEPS", "render_html", "reproduce"]
 
 SETTINGS = {
     "quick": {"slices": 32, "positions": 128, "duration": 0.4, "transient": 0.1, "fe_positions": 5,
-              "fe_mesh": 0.2e-3, "fe_stages": [1]},
+              "fe_mesh": 0.2e-3, "fe_stages": [1], "sweep_speeds": [2000, 5000, 8000, 9500, 11000],
+              "sweep_duration": 0.1, "sweep_transient": 0.05},
     # 1.2 s (and 0.4 s) hold whole periods of the paper train's shaft and mesh frequencies (30, 12.5,
     # 4.17, 750, 312.5 Hz: common period 1.2 s), so their lines fall on bins and leak nothing
     "full": {"slices": 64, "positions": 256, "duration": 1.2, "transient": 0.3, "fe_positions": 9,
-             "fe_mesh": 0.1e-3, "fe_stages": [1, 2]},
+             "fe_mesh": 0.1e-3, "fe_stages": [1, 2], "sweep_speeds": list(range(1000, 12001, 1000)),
+             "sweep_duration": 0.3, "sweep_transient": 0.1},
 }
 
 
@@ -152,6 +154,28 @@ def _modes(run: _Run) -> None:
         for i, st in enumerate(run.train.stages)]
 
 
+def _speed_sweep(run: _Run) -> None:
+    """Steady runs of the nonlinear model (contact loss on) beside the linearised response, stage 1."""
+    from geardyn.dynamics.frf import iso_dynamic_factors, nonlinear_speed_runs, speed_response
+    from geardyn.plotting import plot_speed_sweep
+
+    model = run.train.dynamic_model()
+    n0 = run.train.input_speed * 60 / (2 * np.pi)
+    speeds = np.asarray(run.cfg["sweep_speeds"], dtype=float)
+    nl = nonlinear_speed_runs(run.train, speed_response(model, speeds, n0), 1, run.cfg["sweep_duration"],
+                              run.cfg["sweep_transient"])
+    fine = np.linspace(speeds.min(), speeds.max(), 300)
+    linear = speed_response(model, fine, n0)
+    run.figures["speed_sweep"] = _png(plot_speed_sweep(linear, nl, iso_dynamic_factors(run.train, fine)))
+    at = speed_response(model, speeds, n0)
+    i = at.stages.index(1)
+    run.results["speed_sweep"] = [
+        {"speed_rpm": float(n), "dte_fm_linear_um": float(abs(at.mesh_line_dte[k, i, 0]) * 1e6),
+         "dte_fm_nonlinear_um": float(nl.dte_fm[k] * 1e6), "dynamic_factor_linear": float(at.dynamic_factor[k, i]),
+         "dynamic_factor_nonlinear": float(nl.dynamic_factor[k]),
+         "contact_loss_percent": float(nl.contact_loss_fraction[k] * 100)} for k, n in enumerate(speeds)]
+
+
 def _healthy(run: _Run) -> None:
     run.runs["healthy"] = run.train.simulate(run.cfg["duration"], run.cfg["transient"], faults={})
 
@@ -184,6 +208,7 @@ STEPS: list[tuple[str, Callable[[_Run], None]]] = [
     ("TVMS figure", _tvms_figure),
     ("Table 4 (FE check)", _table4),
     ("modes and dynamic factor", _modes),
+    ("nonlinear speed sweep", _speed_sweep),
     ("dynamics: healthy", _healthy),
     ("dynamics: faulty ladder", _ladder),
     ("sidebands", _sidebands),
@@ -396,6 +421,20 @@ def _dynamic_factor_section(r: dict, figures: dict) -> str:
                    "linearised response beside ISO 6336-1's K_v"))
 
 
+def _speed_sweep_section(r: dict, figures: dict) -> str:
+    return ("<h2>Nonlinear speed sweep beside the linear response</h2><p>Steady runs of the full nonlinear model, "
+            "with the teeth free to separate (contact loss on), at a set of input speeds, beside the linearised "
+            "response of stage 1 (docs/theory.md §9). Where the teeth stay in contact the two agree; near the "
+            "stage-1 mesh resonance the linear mesh force would turn negative, the teeth separate, and they "
+            "part. The study gives no speed sweep; this is geardyn's own result.</p>" + _table(
+                ["input speed [rpm]", "DTE at f_m, linear [µm]", "nonlinear [µm]", "dynamic factor, linear [–]",
+                 "nonlinear [–]", "samples out of contact [%]"],
+                [[x["speed_rpm"], x["dte_fm_linear_um"], x["dte_fm_nonlinear_um"], x["dynamic_factor_linear"],
+                  x["dynamic_factor_nonlinear"], x["contact_loss_percent"]] for x in r["speed_sweep"]])
+            + _img(figures, "speed_sweep", "stage-1 DTE line at the mesh frequency and dynamic factor against input "
+                   "speed: linearised curve, nonlinear runs as markers, ISO K_v"))
+
+
 def _response_section(r: dict, figures: dict) -> str:
     return ("<h2>Tables 7 and 8 — response against coupling level</h2><p>The fault (crack with the pitting of the "
             "same rank) sits on the pinion of the stage whose response is shown. The study's \"gear pair vibrates "
@@ -443,7 +482,8 @@ def _sideband_section(r: dict, figures: dict) -> str:
 
 #: The report's sections, in order; each renders from the results and the figures.
 SECTIONS = [_summary, _table1_section, _iso_section, _table3_section, _tvms_section, _table4_section,
-            _modes_section, _dynamic_factor_section, _response_section, _table9_section, _sideband_section]
+            _modes_section, _dynamic_factor_section, _speed_sweep_section, _response_section, _table9_section,
+            _sideband_section]
 
 _STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}
 table{border-collapse:collapse;margin:0.6em 0;font-size:0.85em;max-width:100%}
