@@ -30,6 +30,8 @@ __all__ = [
     "Diagnosis",
     "FECheckResult",
     "FaultReductions",
+    "HarrisMap",
+    "LoadedContact",
     "FaultTableRow",
     "GrooveWidthRow",
     "ISOComparison",
@@ -239,6 +241,213 @@ class MeshStiffness(Result):
         from geardyn.plotting import plot_mesh_stiffness
 
         return plot_mesh_stiffness(self, ax=ax, periods=periods, shade_zones=shade_zones, label=label, **kwargs)
+
+
+# --- loaded tooth contact -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LoadedContact(Result):
+    """Loaded tooth contact analysis of one stage at one torque (:func:`geardyn.contact.loaded_contact`).
+
+    Attributes
+    ----------
+    angle : ndarray, shape (P,)
+        Pinion angle [rad].
+    torque : float
+        Pinion torque [N m].
+    ste : ndarray, shape (P,)
+        Static transmission error: the pinion's loaded lag on its base circle, ``r_b1`` times its
+        rotation, along the transverse line of action [m].
+    load : ndarray, shape (P, M, N)
+        Transverse load of each contact cell (position, contact line, slice) [N].
+    stiffness : ndarray, shape (P,)
+        Loaded transverse mesh stiffness ``dF_t / d(STE)`` [N/m] (both halves).
+    cells : geardyn.contact.ltca.ContactCells
+    stage : StageGeometry
+    transverse_load : float
+        ``F_t = T / r_b1`` [N].
+    axial_shift : float
+        Axial shift of a free herringbone pinion [m] (0 when held, or not herringbone).
+    axial : str
+        ``"free"``, ``"held"`` (herringbone) or ``""``.
+    coupling_length : float
+        Slice coupling decay length [m] (0: uncoupled).
+    compliance_model : str
+        The compliance of the cells (``"classic"``: potential energy + linear Hertz).
+    stage_name : str
+    """
+
+    angle: np.ndarray
+    torque: float
+    ste: np.ndarray
+    load: np.ndarray
+    stiffness: np.ndarray
+    cells: object
+    stage: StageGeometry
+    transverse_load: float
+    axial_shift: float = 0.0
+    axial: str = ""
+    coupling_length: float = 0.0
+    compliance_model: str = "classic"
+    stage_name: str = ""
+
+    @cached_property
+    def normal_factor(self) -> float:
+        """``1 / cos^2(beta_b)``: transverse to normal stiffness."""
+        return 1.0 / np.cos(self.stage.pair.base_helix_angle) ** 2
+
+    @cached_property
+    def mesh_force(self) -> float:
+        """Normal mesh force of the stage ``F_t / cos(beta_b)`` [N]."""
+        return self.transverse_load / np.cos(self.stage.pair.base_helix_angle)
+
+    @cached_property
+    def half_loads(self) -> np.ndarray:
+        """Transverse load of each half [N], shape (P, halves)."""
+        from geardyn.contact.balance import half_loads
+
+        return half_loads(self.cells, self.load)
+
+    @cached_property
+    def load_share_left(self) -> float:
+        """Mean share of the stage load carried by the left half (1 for spur and helical) [-]."""
+        h = self.half_loads.mean(axis=0)
+        return float(h[0] / h.sum())
+
+    @cached_property
+    def pairs_loaded(self) -> np.ndarray:
+        """Tooth pairs carrying load in each half at every position, shape (P, halves)."""
+        per_line = self.load.sum(axis=2) > 0
+        return np.stack([np.count_nonzero(per_line[:, self.cells.half == h], axis=1)
+                         for h in range(self.stage.halves)], axis=1)
+
+    @cached_property
+    def slices_loaded(self) -> np.ndarray:
+        """Loaded contact cells at every position (all halves), shape (P,)."""
+        return np.count_nonzero(self.load > 0, axis=(1, 2))
+
+    @cached_property
+    def effective_contact_ratio(self) -> float:
+        """Mean number of loaded tooth pairs per half over the positions [-] (``eps_gamma`` when every
+        geometric contact carries load)."""
+        return float(self.pairs_loaded.mean())
+
+    @property
+    def geometric_contact_ratio(self) -> float:
+        """``eps_gamma = eps_alpha + eps_beta`` of one half [-]."""
+        return float(self.stage.pair.contact_ratio_total)
+
+    @property
+    def ste_peak_to_peak(self) -> float:
+        """[m]"""
+        return float(np.ptp(self.ste))
+
+    @property
+    def ste_mean(self) -> float:
+        """[m]"""
+        return float(self.ste.mean())
+
+    @property
+    def loaded_mean_stiffness(self) -> float:
+        """Mean loaded normal mesh stiffness ``mean(dF_t/dSTE) / cos^2(beta_b)`` [N/m]."""
+        return float(self.stiffness.mean() * self.normal_factor)
+
+    def flank_load_map(self, bins: int = 48):
+        """The load intensity over the flank: mean load per unit face width [N/m] of the cells whose
+        contact position falls in each of ``bins`` equal bins of ``[0, g_alpha]``, for every slice.
+
+        Returns
+        -------
+        s_centres : ndarray, shape (bins,)  [m]
+        y : ndarray, shape (N,)  [m]
+        intensity : ndarray, shape (halves, bins, N)  [N/m] (NaN where no cell fell)
+        """
+        g = self.stage.pair.path_of_contact
+        dy = self.stage.pair.face_width / self.cells.y.size
+        edges = np.linspace(0.0, g, bins + 1)
+        out = np.full((self.stage.halves, bins, self.cells.y.size), np.nan)
+        geo = self.cells.structural > 0
+        for h in range(self.stage.halves):
+            lines = self.cells.half == h
+            s, f, inside = self.cells.position[:, lines], self.load[:, lines], geo[:, lines]
+            b = np.clip(np.searchsorted(edges, s, side="right") - 1, 0, bins - 1)
+            j = np.broadcast_to(np.arange(self.cells.y.size), s.shape)
+            total = np.zeros((bins, self.cells.y.size))
+            count = np.zeros_like(total)
+            np.add.at(total, (b[inside], j[inside]), f[inside] / dy)
+            np.add.at(count, (b[inside], j[inside]), 1.0)
+            out[h] = np.divide(total, count, out=np.full_like(total, np.nan), where=count > 0)
+        return 0.5 * (edges[1:] + edges[:-1]), self.cells.y, out
+
+    def to_dict(self) -> dict:
+        d = {"stage": self.stage_name, "kind": self.stage.kind, "torque_Nm": self.torque,
+             "compliance_model": self.compliance_model, "coupling_length_mm": self.coupling_length * 1e3,
+             "ste_peak_to_peak_um": self.ste_peak_to_peak * 1e6, "ste_mean_um": self.ste_mean * 1e6,
+             "effective_contact_ratio": self.effective_contact_ratio,
+             "geometric_contact_ratio": self.geometric_contact_ratio, "mesh_force_N": self.mesh_force,
+             "loaded_mean_stiffness_N_per_m": self.loaded_mean_stiffness}
+        if self.stage.halves == 2:
+            d.update({"axial": self.axial, "load_share_left": self.load_share_left,
+                      "axial_shift_um": self.axial_shift * 1e6})
+        return d
+
+    def to_dataframe(self):
+        """STE, loaded stiffness and loaded pairs against pinion angle (the ``--csv`` table)."""
+        import pandas as pd
+
+        cols = {"pinion_angle_rad": self.angle, "ste_um": self.ste * 1e6,
+                "loaded_stiffness_N_per_m": self.stiffness * self.normal_factor,
+                "slices_loaded": self.slices_loaded}
+        for h in range(self.stage.halves):
+            cols[f"pairs_loaded_{'left' if h == 0 else 'right'}"] = self.pairs_loaded[:, h]
+            if self.stage.halves == 2:
+                cols[f"load_{'left' if h == 0 else 'right'}_N"] = self.half_loads[:, h] / np.cos(
+                    self.stage.pair.base_helix_angle)
+        return pd.DataFrame(cols)
+
+
+@dataclass(frozen=True)
+class HarrisMap(Result):
+    """Peak-to-peak STE against torque for a set of tip reliefs (:func:`geardyn.contact.harris.harris_map`).
+
+    Attributes
+    ----------
+    torques : ndarray, shape (T,)  [N m]
+    tip_reliefs : ndarray, shape (R,)
+        Tip relief of both gears [m] (NaN: the case's own modifications).
+    results : tuple of tuple of LoadedContact, shape (R, T)
+    """
+
+    torques: np.ndarray
+    tip_reliefs: np.ndarray
+    results: tuple
+
+    def _field(self, name: str, scale: float = 1.0) -> np.ndarray:
+        return np.array([[getattr(r, name) * scale for r in row] for row in self.results])
+
+    @property
+    def ste_peak_to_peak(self) -> np.ndarray:
+        """[m], shape (R, T)"""
+        return self._field("ste_peak_to_peak")
+
+    def to_dict(self) -> dict:
+        first = self.results[0]
+        d = {"stage": first[0].stage_name, "kind": first[0].stage.kind, "compliance_model": first[0].compliance_model,
+             "coupling_length_mm": first[0].coupling_length * 1e3, "torques_Nm": self.torques.tolist(),
+             "geometric_contact_ratio": first[0].geometric_contact_ratio,
+             "mesh_force_N": [r.mesh_force for r in first]}
+        keys = [("ste_peak_to_peak_um", "ste_peak_to_peak", 1e6), ("ste_mean_um", "ste_mean", 1e6),
+                ("effective_contact_ratio", "effective_contact_ratio", 1.0),
+                ("loaded_mean_stiffness_N_per_m", "loaded_mean_stiffness", 1.0)]
+        if first[0].stage.halves == 2:
+            keys += [("load_share_left", "load_share_left", 1.0), ("axial_shift_um", "axial_shift", 1e6)]
+        for key, name, scale in keys:
+            d[key] = self._field(name, scale)[0].tolist()
+        if self.tip_reliefs.size > 1 or not np.isnan(self.tip_reliefs[0]):
+            d["tip_relief_um"] = [None if np.isnan(c) else c * 1e6 for c in self.tip_reliefs]
+            d["harris_map"] = [{"tip_relief_um": None if np.isnan(c) else c * 1e6,
+                                **{key: self._field(name, scale)[i].tolist() for key, name, scale in keys}}
+                               for i, c in enumerate(self.tip_reliefs)]
+        return d
 
 
 # --- dynamics --------------------------------------------------------------------------------------

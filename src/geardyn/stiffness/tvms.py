@@ -209,6 +209,7 @@ class HalfMeshStiffness:
     pairs_in_contact: np.ndarray
     slice_stiffness: np.ndarray | None = None
     slice_position: np.ndarray | None = None
+    slice_width: np.ndarray | None = None
 
 
 def half_mesh_stiffness(
@@ -242,7 +243,8 @@ def half_mesh_stiffness(
         Angles evaluated at once (bounds the memory of long revolutions).
     return_slices : bool
         Also return each slice's transverse stiffness ``slice_stiffness`` [N/m] and contact position
-        ``slice_position`` [m], shape (P, K, N) (for the friction of each slice).
+        ``slice_position`` [m] and the face width in contact ``slice_width`` [m], shape (P, K, N) (for
+        the friction of each slice and the loaded contact analysis).
 
     Returns
     -------
@@ -269,6 +271,7 @@ def half_mesh_stiffness(
         pairs_in_contact=np.concatenate([p[2] for p in parts]),
         slice_stiffness=np.concatenate([p[3] for p in parts]) if return_slices else None,
         slice_position=np.concatenate([p[4] for p in parts]) if return_slices else None,
+        slice_width=np.concatenate([p[5] for p in parts]) if return_slices else None,
     )
 
 
@@ -321,7 +324,7 @@ def _half_mesh_chunk(model: PairModel, angle, options, prepared, normal_load, ph
     pair_k = slice_k.sum(axis=2)
     pairs = np.count_nonzero(width.sum(axis=2) > 0, axis=1)
     if return_slices:
-        return pair_k, mesh_index, pairs, slice_k, s
+        return pair_k, mesh_index, pairs, slice_k, s, width
     return pair_k, mesh_index, pairs
 
 

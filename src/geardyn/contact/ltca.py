@@ -1,0 +1,297 @@
+"""Loaded tooth contact analysis (LTCA): static transmission error, load distribution and loaded
+mesh stiffness of spur, helical and herringbone stages with modifications, errors and faults.
+
+Every contact line is cut into the TVMS slices (:mod:`geardyn.stiffness.tvms`): slice ``j`` of
+tooth pair ``m`` at mesh position ``p`` is a cell with the structural stiffness ``ks`` of both
+teeth (bending, shear, axial compression, fillet foundation: the *classic* potential-energy
+compliance, damaged sections included) in series with the linear Hertzian stiffness ``kh``, and
+an initial separation along the transverse line of action
+
+.. math:: e = e_{profile}(s) + e_{lead}(y) + F_{1,i} + F_{2,k} + e_{runout}(\\theta) + \\Delta_{stagger}[right] \\pm x \\tan\\beta_b
+
+(modifications of both gears, tooth position errors of the meshing pinion tooth ``i`` and gear
+tooth ``k``, runout, the herringbone stagger error, and the axial shift ``x`` of the pinion, with
+``+`` on the left half and ``-`` on the right one). With a rigid approach ``delta`` (the pinion's
+lag on its base circle, ``r_b1`` times its rotation), the cell carries
+``f = kh (delta - e - w) >= 0`` where it touches, ``w`` its structural deflection, and nothing
+where it does not. The approach that carries the transverse load ``F_t = T / r_b1`` is the static
+transmission error (STE); :mod:`geardyn.contact.kernels` solves this complementarity problem at
+every position (Conry & Seireg [1]_ pose LTCA this way).
+
+Slice coupling: the structural deflections of neighbouring cells of one contact line are tied by
+shear springs, a discrete elastic (Pasternak) foundation ``k w - G w''`` with ``G = k lambda^2``,
+in the manner of Ajmi & Velex [2]_, who model a wide-faced tooth as an elastic foundation with
+shear coupling between its elementary stiffnesses. ``lambda`` (``coupling_length``, default one
+normal module, an ASSUMED value of the order of the decay length of a point load's deflection
+along a tooth) sets how far a load spreads; ``coupling=False`` gives independent slices. The
+Hertzian part stays local. With no modification or error every cell is compressed alike, and the
+STE is ``F_t / K_t`` with ``K_t`` the TVMS (exactly without coupling; with it, the small differences
+of the cells' structural share move it by ~1e-5 relative on the ``paper`` stages).
+
+References
+----------
+.. [1] T. F. Conry, A. Seireg, "A mathematical programming technique for the evaluation of load
+   distribution and optimal modifications for gear systems", ASME J. Eng. Ind. 95(4), 1115-1122, 1973.
+.. [2] M. Ajmi, P. Velex, "A model for simulating the quasi-static and dynamic behaviour of solid
+   wide-faced spur and helical gears", Mech. Mach. Theory 40(2), 173-190, 2005.
+   doi:10.1016/j.mechmachtheory.2003.06.001
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+
+from geardyn.bounds import bounded, check_bounds
+from geardyn.contact.errors import ToothErrors
+from geardyn.contact.kernels import solve_contact
+from geardyn.contact.modifications import ToothModification
+from geardyn.errors import GeardynError, GeardynWarning
+from geardyn.faults.damage import DamagedTooth
+from geardyn.geometry import StageGeometry, slice_centres
+from geardyn.stiffness.tvms import PairModel, StiffnessOptions, half_mesh_stiffness, mesh_angles
+
+__all__ = [
+    "ClassicCompliance",
+    "ContactCells",
+    "ContactCompliance",
+    "ContactOptions",
+    "contact_cells",
+    "loaded_contact",
+]
+
+
+@dataclass(frozen=True)
+class ContactOptions:
+    """Options of the loaded tooth contact analysis.
+
+    Parameters
+    ----------
+    slices : int
+        Slices per half along the face width.
+    positions : int
+        Mesh positions per mesh period.
+    coupling : bool
+        Couple neighbouring slices (elastic foundation with shear coupling, Ajmi & Velex 2005).
+    coupling_length : float, optional
+        Decay length ``lambda`` of the coupling [m]; default the normal module (ASSUMED).
+    axial : {"free", "held"}
+        Herringbone pinion free axially (it floats to equal half loads; the usual arrangement) or held.
+    """
+
+    slices: int = bounded(64, ge=2, le=1024)
+    positions: int = bounded(256, ge=4, le=65536)
+    coupling: bool = True
+    coupling_length: float | None = bounded(None, gt=0, le=1.0, unit="m")
+    axial: Literal["free", "held"] = "free"
+
+    def __post_init__(self):
+        check_bounds(self)
+        if self.axial not in ("free", "held"):
+            raise GeardynError(f"axial = {self.axial!r}: allowed free, held", parameter="ContactOptions.axial")
+
+
+@dataclass(frozen=True)
+class SliceCompliance:
+    """Cells of one half from a compliance model: each shape (P, K, N) except ``mesh_index`` (P, K).
+
+    ``structural`` and ``hertz`` are stiffnesses [N/m] (0 outside contact); ``position`` the
+    contact position ``s`` along the transverse line of action [m].
+    """
+
+    structural: np.ndarray
+    hertz: np.ndarray
+    position: np.ndarray
+    mesh_index: np.ndarray
+
+
+class ContactCompliance(Protocol):
+    """A compliance model of the contact cells: the plug-in point for other models (improved, FE)."""
+
+    name: str
+
+    def cells(self, model: PairModel, angle: np.ndarray, slices: int, damages: Sequence[DamagedTooth],
+              phase: float) -> SliceCompliance: ...
+
+
+class ClassicCompliance:
+    """The classic potential-energy compliance with the linear Hertz term, per slice and pair
+    (:func:`geardyn.stiffness.tvms.half_mesh_stiffness`)."""
+
+    name = "classic"
+
+    def cells(self, model: PairModel, angle, slices: int, damages=(), phase: float = 0.0) -> SliceCompliance:
+        half = half_mesh_stiffness(model, angle, StiffnessOptions(slices=slices), damages=list(damages),
+                                   phase=phase, return_slices=True)
+        k, width = half.slice_stiffness, half.slice_width
+        kh = width / model.hertz_compliance()
+        # k = width / (c + c_H)  ->  structural k_s = width / c = 1 / (1/k - 1/k_H)
+        inv = np.divide(1.0, k, out=np.zeros_like(k), where=k > 0) - np.divide(1.0, kh, out=np.zeros_like(kh),
+                                                                                 where=kh > 0)
+        ks = np.divide(1.0, inv, out=np.zeros_like(inv), where=(k > 0) & (inv > 0))
+        kh = np.where(ks > 0, kh, 0.0)
+        return SliceCompliance(ks, kh, half.slice_position, half.mesh_index)
+
+
+@dataclass(frozen=True)
+class ContactCells:
+    """The contact cells of a stage (both halves stacked along the line axis).
+
+    Attributes
+    ----------
+    angle : ndarray, shape (P,)
+        Pinion angles [rad].
+    structural, hertz : ndarray, shape (P, M, N)
+        Cell stiffnesses [N/m]; ``M = halves * K`` contact lines (candidate tooth pairs).
+    separation : ndarray, shape (P, M, N)
+        Initial separation without the axial shift [m].
+    shift_sign : ndarray, shape (M,)
+        ``+1`` for the left half's lines, ``-1`` for the right half's (the axial-shift term).
+    half : ndarray of int, shape (M,)
+        Half of each line.
+    mesh_index : ndarray of int, shape (P, M)
+    position : ndarray, shape (P, M, N)
+        Contact position ``s`` [m].
+    y : ndarray, shape (N,)
+        Slice centres across a half [m].
+    """
+
+    angle: np.ndarray
+    structural: np.ndarray
+    hertz: np.ndarray
+    separation: np.ndarray
+    shift_sign: np.ndarray
+    half: np.ndarray
+    mesh_index: np.ndarray
+    position: np.ndarray
+    y: np.ndarray
+
+
+def contact_cells(stage: StageGeometry, model: PairModel, angle, slices: int,
+                  modifications: tuple[ToothModification | None, ToothModification | None] = (None, None),
+                  errors: tuple[ToothErrors | None, ToothErrors | None] = (None, None),
+                  damages: Sequence[DamagedTooth] = (), compliance: ContactCompliance | None = None) -> ContactCells:
+    """The contact cells of every half at pinion angles ``angle`` [rad] (shape (P,)).
+
+    ``modifications`` and ``errors`` are ``(pinion, gear)``; ``damages`` the damaged teeth (with
+    their ``half``).
+    """
+    compliance = compliance or ClassicCompliance()
+    pair = stage.pair
+    angle = np.atleast_1d(np.asarray(angle, dtype=float))
+    y = slice_centres(pair.face_width, slices)
+    mod_p, mod_g = modifications
+    err_p, err_g = errors
+    if stage.halves == 1 and any(e is not None and e.stagger_error != 0 for e in errors):
+        raise GeardynError(f"a stagger error needs a herringbone stage (this one is {stage.kind})",
+                           parameter="ToothErrors.stagger_error")
+    pos_p = err_p.tooth_positions(stage.pinion) if err_p else np.zeros(stage.pinion.teeth)
+    pos_g = err_g.tooth_positions(stage.gear) if err_g else np.zeros(stage.gear.teeth)
+    runout = np.zeros_like(angle)
+    if err_p:
+        runout += err_p.runout_separation(angle)
+    if err_g:
+        runout += err_g.runout_separation(angle * stage.pinion.teeth / stage.gear.teeth)
+    lead = sum((m.lead_separation(y, pair.face_width) for m in (mod_p, mod_g) if m), np.zeros_like(y))
+    parts = []
+    for h in range(stage.halves):
+        c = compliance.cells(model, angle, slices, [d for d in damages if d.half == h],
+                             stage.stagger if h == 1 else 0.0)
+        e = lead[None, None, :] + runout[:, None, None] + np.zeros_like(c.position)
+        for member, m in (("pinion", mod_p), ("gear", mod_g)):
+            if m is not None:
+                e += m.profile_separation(pair, member, c.position)
+        e += (pos_p[c.mesh_index % stage.pinion.teeth] + pos_g[c.mesh_index % stage.gear.teeth])[:, :, None]
+        if h == 1:
+            e += sum(err.stagger_error for err in errors if err)
+        parts.append((c, e))
+    K = parts[0][0].mesh_index.shape[1]
+    return ContactCells(
+        angle=angle,
+        structural=np.concatenate([c.structural for c, _ in parts], axis=1),
+        hertz=np.concatenate([c.hertz for c, _ in parts], axis=1),
+        separation=np.concatenate([e for _, e in parts], axis=1),
+        shift_sign=np.repeat([1.0, -1.0][:stage.halves], K),
+        half=np.repeat(np.arange(stage.halves), K),
+        mesh_index=np.concatenate([c.mesh_index for c, _ in parts], axis=1),
+        position=np.concatenate([c.position for c, _ in parts], axis=1),
+        y=y,
+    )
+
+
+def _coupling_factor(stage: StageGeometry, options: ContactOptions, slices: int) -> float:
+    if not options.coupling:
+        return 0.0
+    lam = options.coupling_length if options.coupling_length is not None else stage.pinion.normal_module
+    return (lam / (stage.pair.face_width / slices)) ** 2
+
+
+def solve_cells(cells: ContactCells, load: float, coupling_factor: float, axial_shift: float = 0.0,
+                tan_beta_b: float = 0.0):
+    """Solve the contact of ``cells`` for transverse load ``load`` [N] with the pinion shifted
+    axially by ``axial_shift`` [m]; returns :func:`geardyn.contact.kernels.solve_contact`'s tuple."""
+    e = cells.separation
+    if axial_shift != 0.0:
+        e = e + (axial_shift * tan_beta_b) * cells.shift_sign[None, :, None]
+    delta, force, slope, iterations = solve_contact(cells.structural, cells.hertz, e, coupling_factor, load)
+    if np.any(iterations < 0):
+        warnings.warn(f"the contact active set did not settle at {np.count_nonzero(iterations < 0)} positions "
+                      "(the loads there are the last iterate)", GeardynWarning, stacklevel=3)
+    return delta, force, slope
+
+
+def loaded_contact(stage: StageGeometry, model: PairModel, torque: float, options: ContactOptions = ContactOptions(),
+                   modifications=(None, None), errors=(None, None), damages: Sequence[DamagedTooth] = (),
+                   periods: float = 1.0, cells: ContactCells | None = None, stage_name: str = "",
+                   compliance: ContactCompliance | None = None):
+    """Loaded tooth contact analysis of a stage at pinion torque ``torque`` [N m].
+
+    Parameters
+    ----------
+    stage : StageGeometry
+    model : PairModel
+        The tabulated pair of one half.
+    torque : float
+        Pinion torque [N m] (> 0).
+    options : ContactOptions
+    modifications, errors : tuple
+        ``(pinion, gear)`` :class:`ToothModification` / :class:`ToothErrors` (or ``None``).
+    damages : sequence of DamagedTooth
+    periods : float
+        Mesh periods covered (``z`` of the faulty or erroneous gear for a revolution).
+    cells : ContactCells, optional
+        Cells built before (reused across torques).
+    compliance : ContactCompliance, optional
+        Default :class:`ClassicCompliance`.
+
+    Returns
+    -------
+    geardyn.results.LoadedContact
+    """
+    from geardyn.contact.balance import balance_shift
+    from geardyn.results import LoadedContact
+
+    if not torque > 0:
+        raise GeardynError(f"torque = {torque:g} N m: the contact analysis needs a torque > 0", parameter="torques")
+    compliance = compliance or ClassicCompliance()
+    if cells is None:
+        angle = mesh_angles(stage.pinion.teeth, options.positions, periods)
+        cells = contact_cells(stage, model, angle, options.slices, modifications, errors, damages, compliance)
+    pair = stage.pair
+    load = torque / pair.pinion.base_radius                         # transverse load F_t [N]
+    cf = _coupling_factor(stage, options, cells.y.size)
+    tb = float(np.tan(pair.base_helix_angle))
+    shift = 0.0
+    if stage.halves == 2 and options.axial == "free":
+        shift = balance_shift(cells, load, cf, tb)
+    delta, force, slope = solve_cells(cells, load, cf, shift, tb)
+    return LoadedContact(
+        angle=cells.angle, torque=float(torque), ste=delta, load=force, stiffness=slope, cells=cells,
+        stage=stage, transverse_load=load, axial_shift=shift, axial=options.axial if stage.halves == 2 else "",
+        coupling_length=np.sqrt(cf) * pair.face_width / cells.y.size, compliance_model=compliance.name,
+        stage_name=stage_name,
+    )
