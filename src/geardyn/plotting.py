@@ -15,6 +15,9 @@ __all__ = [
     "new_figure",
     "plot_analysis",
     "plot_campbell",
+    "plot_contact",
+    "plot_flank_load",
+    "plot_harris_map",
     "plot_damped_modes",
     "plot_dte_responses",
     "plot_dynamic_factor",
@@ -23,6 +26,7 @@ __all__ = [
     "plot_mesh_stiffness",
     "plot_revolution_stiffness",
     "plot_severity",
+    "plot_ste",
     "plot_simulation",
     "plot_speed_sweep",
     "plot_stage_stiffness",
@@ -623,4 +627,73 @@ def plot_table9(rows: list[dict]):
     ax.set_ylabel(f"stage-2 maximum displacement [{UM}]")
     ax.set_title("model against the study's experiment (Table 9 analog)", fontsize="small")
     ax.legend(fontsize="x-small")
+
+
+def plot_ste(results, ax=None):
+    """Static transmission error against mesh position for several torques.
+
+    Parameters
+    ----------
+    results : sequence of geardyn.results.LoadedContact
+        One per torque (same stage and positions).
+    """
+    fig, ax = _axes(ax)
+    for r in results:
+        z = r.stage.pinion.teeth
+        ax.plot(r.angle * z / (2 * np.pi), r.ste * 1e6, label=f"{r.torque:g} N m")
+    ax.set_xlabel("mesh position [mesh periods]")
+    ax.set_ylabel(f"STE [{UM}]")
+    ax.set_title("Static transmission error")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_harris_map(maps, ax=None):
+    """Peak-to-peak STE against torque (the Harris map), one line per tip relief.
+
+    Parameters
+    ----------
+    maps : sequence of geardyn.results.HarrisMap
+    """
+    fig, ax = _axes(ax)
+    for hm in maps:
+        pp = hm.ste_peak_to_peak * 1e6
+        for i, c in enumerate(hm.tip_reliefs):
+            label = "case" if np.isnan(c) else f"tip relief {c * 1e6:g} {UM}"
+            ax.plot(hm.torques, pp[i], "o-", label=label)
+    ax.set_xlabel("pinion torque [N m]")
+    ax.set_ylabel(f"STE peak-to-peak [{UM}]")
+    ax.set_title("Harris map")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def plot_flank_load(result, ax=None, half: int = 0, bins: int = 48):
+    """Load intensity over the flank (heat map): mean load per unit face width against the position on
+    the path of contact and across the face width.
+
+    Parameters
+    ----------
+    result : geardyn.results.LoadedContact
+    half : int
+        0 (left or only half) or 1 (right half).
+    """
+    fig, ax = _axes(ax)
+    s, y, w = result.flank_load_map(bins)
+    mesh = ax.pcolormesh(y * 1e3, s * 1e3, w[half] / 1e3, shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="load intensity [N/mm]")
+    ax.set_xlabel("face width y [mm]")
+    ax.set_ylabel("position on the path of contact s [mm]")
+    which = ("left half, " if half == 0 else "right half, ") if result.stage.halves == 2 else ""
+    ax.set_title(f"Load distribution ({which}{result.torque:g} N m)")
+    return fig
+
+
+def plot_contact(results, maps):
+    """The ``geardyn contact --plot`` figure: STE per torque, the Harris map, and the load
+    distribution at the largest torque."""
+    fig, axes = new_figure(1, 3, figsize=(15, 4))
+    plot_ste(results, ax=axes[0, 0])
+    plot_harris_map(maps, ax=axes[0, 1])
+    plot_flank_load(results[-1], ax=axes[0, 2])
     return fig

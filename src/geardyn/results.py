@@ -362,18 +362,18 @@ class LoadedContact(Result):
         intensity : ndarray, shape (halves, bins, N)  [N/m] (NaN where no cell fell)
         """
         g = self.stage.pair.path_of_contact
-        dy = self.stage.pair.face_width / self.cells.y.size
         edges = np.linspace(0.0, g, bins + 1)
         out = np.full((self.stage.halves, bins, self.cells.y.size), np.nan)
         geo = self.cells.structural > 0
         for h in range(self.stage.halves):
             lines = self.cells.half == h
             s, f, inside = self.cells.position[:, lines], self.load[:, lines], geo[:, lines]
+            width = self.cells.width[:, lines]
             b = np.clip(np.searchsorted(edges, s, side="right") - 1, 0, bins - 1)
             j = np.broadcast_to(np.arange(self.cells.y.size), s.shape)
             total = np.zeros((bins, self.cells.y.size))
             count = np.zeros_like(total)
-            np.add.at(total, (b[inside], j[inside]), f[inside] / dy)
+            np.add.at(total, (b[inside], j[inside]), f[inside] / width[inside])
             np.add.at(count, (b[inside], j[inside]), 1.0)
             out[h] = np.divide(total, count, out=np.full_like(total, np.nan), where=count > 0)
         return 0.5 * (edges[1:] + edges[:-1]), self.cells.y, out
@@ -440,11 +440,12 @@ class HarrisMap(Result):
                 ("loaded_mean_stiffness_N_per_m", "loaded_mean_stiffness", 1.0)]
         if first[0].stage.halves == 2:
             keys += [("load_share_left", "load_share_left", 1.0), ("axial_shift_um", "axial_shift", 1e6)]
-        for key, name, scale in keys:
-            d[key] = self._field(name, scale)[0].tolist()
-        if self.tip_reliefs.size > 1 or not np.isnan(self.tip_reliefs[0]):
-            d["tip_relief_um"] = [None if np.isnan(c) else c * 1e6 for c in self.tip_reliefs]
-            d["harris_map"] = [{"tip_relief_um": None if np.isnan(c) else c * 1e6,
+        if np.isnan(self.tip_reliefs[0]):          # the case's own modifications
+            for key, name, scale in keys:
+                d[key] = self._field(name, scale)[0].tolist()
+        else:
+            d["tip_relief_um"] = [c * 1e6 for c in self.tip_reliefs]
+            d["harris_map"] = [{"tip_relief_um": c * 1e6,
                                 **{key: self._field(name, scale)[i].tolist() for key, name, scale in keys}}
                                for i, c in enumerate(self.tip_reliefs)]
         return d

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from geardyn.contact.errors import ToothErrors
+from geardyn.contact.modifications import ToothModification
 from geardyn.dynamics.build import DynamicsOptions, GearBody, fault_table_periods, stage_input
 from geardyn.errors import GeardynError
 from geardyn.faults import ToothFault
@@ -58,6 +60,10 @@ class Stage:
         The stage's standing faults (used when an analysis is given none).
     pinion_body, gear_body : GearBody
         Inertia overrides and supports of the two gears.
+    pinion_modification, gear_modification : ToothModification, optional
+        Profile and lead modifications (the loaded contact analysis).
+    pinion_errors, gear_errors : ToothErrors, optional
+        Pitch errors, runout, stagger error (the loaded contact analysis).
     """
 
     index: int
@@ -70,6 +76,10 @@ class Stage:
     faults: list[ToothFault] = field(default_factory=list)
     pinion_body: GearBody = field(default_factory=GearBody)
     gear_body: GearBody = field(default_factory=GearBody)
+    pinion_modification: ToothModification | None = None
+    gear_modification: ToothModification | None = None
+    pinion_errors: ToothErrors | None = None
+    gear_errors: ToothErrors | None = None
 
     def __post_init__(self):
         self._pair_models: dict[int, PairModel] = {}
@@ -140,6 +150,54 @@ class Stage:
             stage_load=self.normal_load, pair_model=self.pair_model(opts.profile_nodes),
             stage_name=self.name, stage_index=self.index,
         )
+
+    def _contact_setup(self, faults, options, periods):
+        from geardyn.contact.ltca import ContactOptions
+        from geardyn.faults import faults_for_stage
+
+        options = options or ContactOptions()
+        faults = self.faults if faults is None else list(faults)
+        model = self.pair_model()
+        damages = faults_for_stage(faults, self.geometry, options.slices,
+                                   {"pinion": model.pinion.profile, "gear": model.gear.profile})
+        if periods is None:
+            periods = self.contact_periods(faults)
+        return options, model, damages, periods
+
+    def contact_periods(self, faults=()) -> int:
+        """Mesh periods the contact analysis covers: one, or a revolution of the gear whose faults or
+        errors repeat once per revolution (the gear's when both have them: ``z_gear`` periods)."""
+        uneven = {f.member for f in faults}
+        for member, err in (("pinion", self.pinion_errors), ("gear", self.gear_errors)):
+            if err is not None and (any(err.tooth_position) or err.pitch_grade is not None or err.runout):
+                uneven.add(member)
+        if not uneven:
+            return 1
+        return int(np.lcm.reduce([self.revolution_periods[m] for m in uneven]))
+
+    def loaded_contact(self, torque: float | None = None, options=None, faults: Sequence[ToothFault] | None = None,
+                       periods: float | None = None):
+        """Loaded tooth contact analysis at pinion torque ``torque`` [N m] (default the operating one):
+        :func:`geardyn.contact.loaded_contact` with this stage's modifications, errors and faults.
+
+        ``periods`` defaults to :meth:`contact_periods`.
+        """
+        from geardyn.contact.ltca import loaded_contact
+
+        options, model, damages, periods = self._contact_setup(faults, options, periods)
+        return loaded_contact(self.geometry, model, self.pinion_torque if torque is None else torque, options,
+                              (self.pinion_modification, self.gear_modification),
+                              (self.pinion_errors, self.gear_errors), damages, periods, stage_name=self.name)
+
+    def harris_map(self, torques, tip_reliefs=None, options=None, faults: Sequence[ToothFault] | None = None,
+                   periods: float | None = None):
+        """:func:`geardyn.contact.harris.harris_map` of this stage (torques [N m], tip reliefs [m])."""
+        from geardyn.contact.harris import harris_map
+
+        options, model, damages, periods = self._contact_setup(faults, options, periods)
+        return harris_map(self.geometry, model, torques, tip_reliefs, options,
+                          (self.pinion_modification, self.gear_modification),
+                          (self.pinion_errors, self.gear_errors), damages, periods, stage_name=self.name)
 
     def table_periods(self, faults: Sequence[ToothFault]) -> int:
         """Mesh periods of this stage's TVMS table for the dynamics with ``faults`` (see

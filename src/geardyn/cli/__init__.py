@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 import warnings
 
-from geardyn.cli import analyze, cases, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
+from geardyn.cli import analyze, cases, contact, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
 from geardyn.cli._common import EXIT_USAGE, Parser
 from geardyn.errors import GeardynError
 
@@ -42,9 +42,14 @@ FLAGS = {
     "harmonics": "--harmonics",
     "pitch_deviation": "--fpb-um",
     "profile_deviation": "--ffa-um",
+    "torques": "--torques",
+    "tip_relief": "--tip-relief-um",
+    "ContactOptions.slices": "--slices",
+    "ContactOptions.positions": "--positions",
+    "ContactOptions.coupling_length": "--coupling-length-mm",
 }
 
-COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep, cases)
+COMMANDS = (stiffness, faults, contact, simulate, modes, frf, analyze, fe_check, reproduce, sweep, cases)
 
 
 def build_parser() -> Parser:

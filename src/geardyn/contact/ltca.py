@@ -100,13 +100,15 @@ class SliceCompliance:
     """Cells of one half from a compliance model: each shape (P, K, N) except ``mesh_index`` (P, K).
 
     ``structural`` and ``hertz`` are stiffnesses [N/m] (0 outside contact); ``position`` the
-    contact position ``s`` along the transverse line of action [m].
+    contact position ``s`` along the transverse line of action [m]; ``width`` the face width in
+    contact [m].
     """
 
     structural: np.ndarray
     hertz: np.ndarray
     position: np.ndarray
     mesh_index: np.ndarray
+    width: np.ndarray
 
 
 class ContactCompliance(Protocol):
@@ -134,7 +136,7 @@ class ClassicCompliance:
                                                                                  where=kh > 0)
         ks = np.divide(1.0, inv, out=np.zeros_like(inv), where=(k > 0) & (inv > 0))
         kh = np.where(ks > 0, kh, 0.0)
-        return SliceCompliance(ks, kh, half.slice_position, half.mesh_index)
+        return SliceCompliance(ks, kh, half.slice_position, half.mesh_index, np.where(ks > 0, width, 0.0))
 
 
 @dataclass(frozen=True)
@@ -158,6 +160,8 @@ class ContactCells:
         Contact position ``s`` [m].
     y : ndarray, shape (N,)
         Slice centres across a half [m].
+    width : ndarray, shape (P, M, N)
+        Face width of each cell in contact [m].
     """
 
     angle: np.ndarray
@@ -169,6 +173,7 @@ class ContactCells:
     mesh_index: np.ndarray
     position: np.ndarray
     y: np.ndarray
+    width: np.ndarray
 
 
 def contact_cells(stage: StageGeometry, model: PairModel, angle, slices: int,
@@ -220,6 +225,7 @@ def contact_cells(stage: StageGeometry, model: PairModel, angle, slices: int,
         mesh_index=np.concatenate([c.mesh_index for c, _ in parts], axis=1),
         position=np.concatenate([c.position for c, _ in parts], axis=1),
         y=y,
+        width=np.concatenate([c.width for c, _ in parts], axis=1),
     )
 
 

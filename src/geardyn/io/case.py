@@ -17,6 +17,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from geardyn.bounds import schema_bounds, schema_field
+from geardyn.contact.errors import ToothErrors
+from geardyn.contact.modifications import ToothModification
 from geardyn.dynamics.build import CHOICES, DynamicsOptions, GearBody
 from geardyn.errors import CaseError, GeardynError
 from geardyn.faults import Pit, RootCrack, ToothFault, damaged_teeth, halves_of
@@ -32,7 +34,9 @@ __all__ = [
     "builtin_cases",
     "dynamics_options",
     "gear_body",
+    "gear_errors",
     "gear_material",
+    "gear_modification",
     "load_case",
     "parse_case",
     "stage_faults",
@@ -60,6 +64,41 @@ class OperatingSpec(_Spec):
     input_torque_Nm: Annotated[float, Field(ge=0, le=1e7)]
 
 
+_DEG = 180 / np.pi
+
+
+class ModificationSpec(_Spec):
+    """``[stage.pinion.modification]`` / ``[stage.gear.modification]``: profile and lead modifications
+    (:class:`~geardyn.contact.ToothModification`); amounts along the transverse line of action."""
+
+    tip_relief_um: float = schema_field(ToothModification, "tip_relief", 1e6)
+    tip_relief_start_roll_angle_deg: float | None = schema_field(ToothModification, "tip_relief_start_roll_angle",
+                                                                 _DEG)
+    tip_relief_start_diameter_mm: float | None = schema_field(ToothModification, "tip_relief_start_diameter", 1e3)
+    tip_relief_shape: Literal["linear", "parabolic"] = "linear"
+    root_relief_um: float = schema_field(ToothModification, "root_relief", 1e6)
+    root_relief_start_roll_angle_deg: float | None = schema_field(ToothModification, "root_relief_start_roll_angle",
+                                                                  _DEG)
+    root_relief_start_diameter_mm: float | None = schema_field(ToothModification, "root_relief_start_diameter", 1e3)
+    root_relief_shape: Literal["linear", "parabolic"] = "linear"
+    crowning_um: float = schema_field(ToothModification, "crowning", 1e6)
+    end_relief_um: float = schema_field(ToothModification, "end_relief", 1e6)
+    end_relief_length_mm: float = schema_field(ToothModification, "end_relief_length", 1e3)
+    helix_slope_um: float = schema_field(ToothModification, "helix_slope", 1e6)
+
+
+class ErrorsSpec(_Spec):
+    """``[stage.pinion.errors]`` / ``[stage.gear.errors]``: manufacturing and assembly errors
+    (:class:`~geardyn.contact.ToothErrors`)."""
+
+    tooth_position_errors_um: list[Annotated[float, Field(ge=-1000, le=1000)]] | None = Field(None, max_length=1000)
+    pitch_error_grade: int | None = schema_field(ToothErrors, "pitch_grade")
+    pitch_error_seed: int = schema_field(ToothErrors, "seed")
+    runout_um: float = schema_field(ToothErrors, "runout", 1e6)
+    runout_phase_deg: float = schema_field(ToothErrors, "runout_phase", _DEG)
+    stagger_error_um: float = schema_field(ToothErrors, "stagger_error", 1e6)
+
+
 class GearSpec(_Spec):
     """``[stage.pinion]`` / ``[stage.gear]``: one gear (both halves for herringbone)."""
 
@@ -78,6 +117,8 @@ class GearSpec(_Spec):
     tilt_support_stiffness_Nm_per_rad: float = schema_field(GearBody, "tilt_stiffness")
     tilt_support_damping_Nms_per_rad: float = schema_field(GearBody, "tilt_damping")
     material: MaterialSpec | None = None
+    modification: ModificationSpec | None = None
+    errors: ErrorsSpec | None = None
 
 
 class PitSpec(_Spec):
@@ -237,6 +278,15 @@ def parse_case(data: dict, source: str = "<case>") -> Case:
             geo = stage_geometry(case, i)
             for fault in stage_faults(case, i):
                 damaged_teeth(fault, geo, slices=4)
+            for member in ("pinion", "gear"):
+                mod, err = gear_modification(case, i, member), gear_errors(case, i, member)
+                if mod is not None:
+                    mod.profile_separation(geo.pair, member, np.array([0.0]))
+                if err is not None:
+                    err.tooth_positions(getattr(geo, member))
+                    if err.stagger_error != 0 and geo.kind != "herringbone":
+                        raise GeardynError(f"a stagger error needs a herringbone stage (this one is {geo.kind})",
+                                           parameter="ToothErrors.stagger_error")
         except GeardynError as err:
             key = _CASE_KEYS.get(err.parameter or "")
             where = f"stage[{i}].{key}" if key else f"stage[{i}]"
@@ -253,6 +303,14 @@ _CASE_KEYS = {
     "ToothFault.halves": "fault.half",
     "ToothFault.tooth": "fault.tooth",
     "RootCrack.level": "fault.level_percent",
+    "ToothModification.tip_relief_start": "modification.tip_relief_start_roll_angle_deg",
+    "ToothModification.tip_relief_start_diameter": "modification.tip_relief_start_diameter_mm",
+    "ToothModification.root_relief_start": "modification.root_relief_start_roll_angle_deg",
+    "ToothModification.root_relief_start_diameter": "modification.root_relief_start_diameter_mm",
+    "ToothModification.end_relief_length": "modification.end_relief_length_mm",
+    "ToothErrors.tooth_position": "errors.tooth_position_errors_um",
+    "ToothErrors.pitch_grade": "errors.pitch_error_grade",
+    "ToothErrors.stagger_error": "errors.stagger_error_um",
 }
 
 
@@ -330,6 +388,37 @@ def stage_geometry(case: Case, stage_index: int) -> StageGeometry:
     )
 
 
+def gear_modification(case: Case, stage_index: int, member: Literal["pinion", "gear"]) -> ToothModification | None:
+    """SI :class:`~geardyn.contact.ToothModification` of a gear's ``modification`` table (``None`` without one)."""
+    m = getattr(case.stage[stage_index], member).modification
+    if m is None:
+        return None
+
+    def scaled(value, scale):
+        return None if value is None else value * scale
+
+    return ToothModification(
+        tip_relief=m.tip_relief_um * 1e-6,
+        tip_relief_start_roll_angle=scaled(m.tip_relief_start_roll_angle_deg, 1 / _DEG),
+        tip_relief_start_diameter=scaled(m.tip_relief_start_diameter_mm, 1e-3), tip_relief_shape=m.tip_relief_shape,
+        root_relief=m.root_relief_um * 1e-6,
+        root_relief_start_roll_angle=scaled(m.root_relief_start_roll_angle_deg, 1 / _DEG),
+        root_relief_start_diameter=scaled(m.root_relief_start_diameter_mm, 1e-3),
+        root_relief_shape=m.root_relief_shape, crowning=m.crowning_um * 1e-6, end_relief=m.end_relief_um * 1e-6,
+        end_relief_length=m.end_relief_length_mm * 1e-3, helix_slope=m.helix_slope_um * 1e-6)
+
+
+def gear_errors(case: Case, stage_index: int, member: Literal["pinion", "gear"]) -> ToothErrors | None:
+    """SI :class:`~geardyn.contact.ToothErrors` of a gear's ``errors`` table (``None`` without one)."""
+    e = getattr(case.stage[stage_index], member).errors
+    if e is None:
+        return None
+    return ToothErrors(
+        tooth_position=tuple(v * 1e-6 for v in (e.tooth_position_errors_um or ())), pitch_grade=e.pitch_error_grade,
+        seed=e.pitch_error_seed, runout=e.runout_um * 1e-6, runout_phase=e.runout_phase_deg / _DEG,
+        stagger_error=e.stagger_error_um * 1e-6)
+
+
 def stage_faults(case: Case, stage_index: int) -> list[ToothFault]:
     """The SI :class:`~geardyn.faults.ToothFault` list of a stage's ``[[stage.fault]]`` entries.
 
@@ -396,7 +485,10 @@ def train_parts(case: Case) -> dict:
             "index": i + 1, "name": spec.name, "geometry": stage_geometry(case, i),
             "pinion_material": gear_material(case, i, "pinion"), "gear_material": gear_material(case, i, "gear"),
             "pinion_speed": speed, "pinion_torque": torque, "faults": stage_faults(case, i),
-            "pinion_body": gear_body(case, i, "pinion"), "gear_body": gear_body(case, i, "gear")})
+            "pinion_body": gear_body(case, i, "pinion"), "gear_body": gear_body(case, i, "gear"),
+            "pinion_modification": gear_modification(case, i, "pinion"),
+            "gear_modification": gear_modification(case, i, "gear"),
+            "pinion_errors": gear_errors(case, i, "pinion"), "gear_errors": gear_errors(case, i, "gear")})
         ratio = spec.gear.teeth / spec.pinion.teeth
         speed, torque = speed / ratio, torque * ratio
     return {"stages": stages, "options": dynamics_options(case)}
