@@ -16,20 +16,20 @@ __all__ = [
     "plot_analysis",
     "plot_campbell",
     "plot_contact",
-    "plot_flank_load",
-    "plot_harris_map",
     "plot_damped_modes",
     "plot_dte_responses",
     "plot_dynamic_factor",
     "plot_fault_ladder_stiffness",
     "plot_fe_check",
+    "plot_flank_load",
+    "plot_harris_map",
     "plot_mesh_stiffness",
     "plot_revolution_stiffness",
     "plot_severity",
-    "plot_ste",
     "plot_simulation",
     "plot_speed_sweep",
     "plot_stage_stiffness",
+    "plot_ste",
 ]
 
 UM = "µm"

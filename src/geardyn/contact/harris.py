@@ -29,7 +29,7 @@ def with_tip_relief(mod: ToothModification | None, amount: float) -> ToothModifi
 
 
 def harris_map(stage, model, torques: Sequence[float], tip_reliefs: Sequence[float] | None = None,
-               options: ContactOptions = ContactOptions(), modifications=(None, None), errors=(None, None),
+               options: ContactOptions | None = None, modifications=(None, None), errors=(None, None),
                damages=(), periods: float = 1.0, stage_name: str = ""):
     """LTCA at every torque, for the case's modifications or for each tip relief.
 
@@ -51,6 +51,7 @@ def harris_map(stage, model, torques: Sequence[float], tip_reliefs: Sequence[flo
     """
     from geardyn.results import HarrisMap
 
+    options = options or ContactOptions()
     torques = np.asarray(torques, dtype=float)
     angle = mesh_angles(stage.pinion.teeth, options.positions, periods)
     variants = [modifications] if tip_reliefs is None else [
