@@ -248,10 +248,11 @@ def bench_sweep() -> dict:
     }
 
 
+from contact import bench_contact  # benchmarks/contact.py (issue 16)
 from modal import bench_modal  # benchmarks/modal.py (issue 17)
 
 BENCHMARKS = {"tvms": bench_tvms, "faulty_tvms": bench_faulty_tvms, "dynamics": bench_dynamics, "sweep": bench_sweep,
-              "modal": bench_modal}
+              "modal": bench_modal, "contact": bench_contact}
 
 
 def machine_line() -> str:
