@@ -84,6 +84,22 @@ def bench_contact() -> dict:
                                for p in sample], 2)
     baseline = t_nnls / sample.size * 256
     held = _best_of(lambda: solve_cells(cells, load, cf), 5)
+
+    # simulate: the loaded-contact mesh force against the linear one, per simulated second (models
+    # assembled once, compiled kernels warm)
+    train = geardyn.Train.from_case("paper")
+    lin_opts = train.dynamics_options(te_amplitudes=(), te_phases=(), contact_loss=True)
+    ltca_opts = train.dynamics_options(mesh="ltca", te_amplitudes=(), te_phases=())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", geardyn.GeardynWarning)
+        m_lin = train.dynamic_model(options=lin_opts)
+        t0 = time.perf_counter()
+        m_ltca = train.dynamic_model(options=ltca_opts)
+        build_ltca = time.perf_counter() - t0
+        train.simulate(duration=0.05, transient=0.0, model=m_lin)
+        train.simulate(duration=0.05, transient=0.0, model=m_ltca)
+        sim_lin = _best_of(lambda: train.simulate(duration=1.0, transient=0.0, model=m_lin), 3)
+        sim_ltca = _best_of(lambda: train.simulate(duration=1.0, transient=0.0, model=m_ltca), 3)
     _, force, _ = solve_cells(cells, load, cf)
     return {
         "name": "contact",
@@ -98,6 +114,9 @@ def bench_contact() -> dict:
              f"{baseline / held:.0f}x faster")),
             ("Harris map, 10 torques (case)", f"{harris:.2f} s", "target < 5 s"),
             ("Harris map, 10 torques x 3 tip reliefs", f"{harris3:.2f} s", ""),
+            ("simulate 1 s, paper train, mesh = \"linear\" (contact loss, no TE)", f"{sim_lin:.2f} s", "baseline"),
+            ("simulate 1 s, mesh = \"ltca\"", f"{sim_ltca:.2f} s",
+             f"ratio {sim_ltca / sim_lin:.2f} (target within 1.5x); its force tables built in {build_ltca:.1f} s"),
             ("loads carried (check)", f"{force.sum(axis=(1, 2)).mean() / load:.6f} of F_t", "1 by construction"),
         ],
     }

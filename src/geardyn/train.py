@@ -167,13 +167,10 @@ class Stage:
     def contact_periods(self, faults=()) -> int:
         """Mesh periods the contact analysis covers: one, or a revolution of the gear whose faults or
         errors repeat once per revolution (the gear's when both have them: ``z_gear`` periods)."""
-        uneven = {f.member for f in faults}
-        for member, err in (("pinion", self.pinion_errors), ("gear", self.gear_errors)):
-            if err is not None and (any(err.tooth_position) or err.pitch_grade is not None or err.runout):
-                uneven.add(member)
-        if not uneven:
-            return 1
-        return int(np.lcm.reduce([self.revolution_periods[m] for m in uneven]))
+        from geardyn.contact.dynamics import error_periods
+
+        return int(np.lcm(fault_table_periods(self.geometry, faults),
+                          error_periods(self.geometry, (self.pinion_errors, self.gear_errors))))
 
     def loaded_contact(self, torque: float | None = None, options=None, faults: Sequence[ToothFault] | None = None,
                        periods: float | None = None):
@@ -211,7 +208,8 @@ class Stage:
         return stage_input(self.name, self.index, self.geometry, self.pinion_material, self.gear_material,
                            self.pinion_speed, self.pinion_torque, self.pinion_body, self.gear_body,
                            faults=faults, options=options or DynamicsOptions(), positions=positions, slices=slices,
-                           pair_model=self.pair_model())
+                           pair_model=self.pair_model(), modifications=(self.pinion_modification, self.gear_modification),
+                           errors=(self.pinion_errors, self.gear_errors))
 
 
 class Train:

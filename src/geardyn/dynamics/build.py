@@ -62,7 +62,7 @@ def axial_sign(half: int) -> int:
 
 #: The allowed values of the options that are a choice (the case schema takes them from here).
 CHOICES = {"tvms": ("table", "fourier"), "friction": ("off", "xu", "constant"),
-           "contact_point": ("pitch", "mid_path", "base")}
+           "contact_point": ("pitch", "mid_path", "base"), "mesh": ("linear", "ltca")}
 
 
 @dataclass(frozen=True)
@@ -108,6 +108,11 @@ class DynamicsOptions:
         Oil viscosity [mPa s] and composite roughness [um] for the Xu formula (30, 0.5: ASSUMED).
     coupling_scale : float
         Multiplies the caps on the left-right coupling stiffness (sensitivity studies).
+    mesh : {"linear", "ltca"}
+        The mesh force: ``k(t) delta + c delta'`` with the harmonic transmission error (default), or
+        the loaded tooth contact force tabulated against mesh position and approach
+        (:mod:`geardyn.contact`), with the stage's modifications, errors, faults and contact loss
+        (the harmonic transmission error is then not applied).
     """
 
     mesh_damping_ratio: float = bounded(0.07, ge=0, le=1)
@@ -128,6 +133,7 @@ class DynamicsOptions:
     viscosity_cP: float = bounded(30.0, gt=0, le=10000, unit="mPa s")
     roughness_um: float = bounded(0.5, ge=0, le=10, unit="um")
     coupling_scale: float = bounded(1.0, gt=0, le=1e6)
+    mesh: str = "linear"
 
     def __post_init__(self):
         check_bounds(self)
@@ -184,6 +190,9 @@ class StageInput:
     pinion, gear : GearBody
     friction_tables : tuple of ndarray or None
         Per half, the friction generalised force per newton of mesh force, shape (P, 12).
+    contact_tables : tuple of (ndarray, ndarray) or None
+        Per half, the loaded-contact mesh force table ``(approach (P, A) [m], force (A,) [N])``
+        (normal direction) for ``mesh = "ltca"``.
     """
 
     name: str
@@ -197,6 +206,7 @@ class StageInput:
     pinion: GearBody = field(default_factory=GearBody)
     gear: GearBody = field(default_factory=GearBody)
     friction_tables: tuple[np.ndarray, ...] | None = None
+    contact_tables: tuple | None = None
 
 
 def fourier_tvms(table: np.ndarray, order: int) -> np.ndarray:
@@ -268,6 +278,10 @@ def _stage_meshes(k: int, st: StageInput, bodies: list[Body], p_idx, g_idx, opti
     geo, pair = st.geometry, st.geometry.pair
     sign = pinion_rotation_sign(k)
     meshes = []
+    ltca = st.contact_tables
+    if options.mesh == "ltca" and ltca is None:
+        raise GeardynError(f"stage {st.name}: mesh = 'ltca' needs the contact tables (stage_input with the same "
+                           "options)", parameter="DynamicsOptions.mesh")
     for half in range(geo.halves):
         table = np.asarray(st.tvms[half], dtype=float)
         if options.tvms == "fourier":
@@ -281,11 +295,15 @@ def _stage_meshes(k: int, st: StageInput, bodies: list[Body], p_idx, g_idx, opti
             gradient=mesh_gradient(geo, sign, axial_sign(half), options.contact_point), stiffness_table=table,
             table_period=st.table_period, pinion_speed=st.pinion_speed,
             damping=2 * options.mesh_damping_ratio * np.sqrt(np.mean(table) * m_e),
-            te_mean=options.te_mean, te_amplitudes=np.asarray(options.te_amplitudes, dtype=float),
-            te_phases=np.asarray(options.te_phases or [0.0] * len(options.te_amplitudes), dtype=float),
+            te_mean=options.te_mean if ltca is None else 0.0,
+            te_amplitudes=np.asarray(options.te_amplitudes if ltca is None else (), dtype=float),
+            te_phases=np.asarray((options.te_phases or [0.0] * len(options.te_amplitudes)) if ltca is None else (),
+                                 dtype=float),
             mesh_frequency=geo.pinion.teeth * st.pinion_speed / (2 * np.pi), backlash=options.backlash,
             friction_table=None if st.friction_tables is None else np.asarray(st.friction_tables[half]),
             stage=k, half=half,
+            contact_approach=None if st.contact_tables is None else st.contact_tables[half][0],
+            contact_force=None if st.contact_tables is None else st.contact_tables[half][1],
         ))
     return meshes
 
@@ -405,7 +423,8 @@ def fault_table_periods(stage: StageGeometry, faults: Sequence[ToothFault]) -> i
 def stage_input(name: str, index: int, geometry: StageGeometry, pinion_material: Material, gear_material: Material,
                 pinion_speed: float, pinion_torque: float, pinion_body: GearBody, gear_body: GearBody,
                 faults: Sequence[ToothFault] = (), options: DynamicsOptions = DynamicsOptions(),
-                positions: int = 128, slices: int = 32, pair_model=None) -> StageInput:
+                positions: int = 128, slices: int = 32, pair_model=None, modifications=(None, None),
+                errors=(None, None)) -> StageInput:
     """Tabulate a stage for :func:`build_model`: its TVMS over the fault period, and its friction tables.
 
     The TVMS of each half is tabulated over :func:`fault_table_periods` mesh periods (one when
@@ -429,10 +448,17 @@ def stage_input(name: str, index: int, geometry: StageGeometry, pinion_material:
         Slices per half.
     pair_model : PairModel, optional
         Pre-built pair (reused across calls).
+    modifications, errors : tuple
+        ``(pinion, gear)`` tooth modifications and errors (``mesh = "ltca"`` only; they also set the
+        table period: a revolution of a gear with pitch errors or runout).
     """
     from geardyn.stiffness.tvms import StiffnessOptions, half_mesh_stiffness, mesh_angles, stage_mesh_stiffness
 
     periods = fault_table_periods(geometry, faults)
+    if options.mesh == "ltca":
+        from geardyn.contact.dynamics import error_periods
+
+        periods = math.lcm(periods, error_periods(geometry, errors))
     angles = mesh_angles(geometry.pinion.teeth, positions, periods)
     normal_load = pinion_torque / (geometry.pinion.base_radius * np.cos(geometry.pair.base_helix_angle))
     opts = StiffnessOptions(slices=slices)
@@ -456,7 +482,17 @@ def stage_input(name: str, index: int, geometry: StageGeometry, pinion_material:
                            pinion_speed, normal_load / geometry.halves, pinion_rotation_sign(index),
                            axial_sign(half), options, e_star)
             for half in range(geometry.halves))
+    contact = None
+    if options.mesh == "ltca":
+        from geardyn.contact.dynamics import contact_force_tables
+        from geardyn.stiffness.tvms import PairModel, ToothModel
+
+        model = pair_model or PairModel.build(geometry.pair, ToothModel.build(geometry.pinion, pinion_material),
+                                              ToothModel.build(geometry.gear, gear_material))
+        damages = faults_for_stage(faults, geometry, slices, {"pinion": model.pinion.profile,
+                                                              "gear": model.gear.profile})
+        contact = contact_force_tables(geometry, model, angles, slices, normal_load, modifications, errors, damages)
     return StageInput(name=name, geometry=geometry, pinion_material=pinion_material, gear_material=gear_material,
                       pinion_speed=pinion_speed, pinion_torque=pinion_torque, tvms=tables,
                       table_period=2 * np.pi * periods / geometry.pinion.teeth, pinion=pinion_body, gear=gear_body,
-                      friction_tables=friction)
+                      friction_tables=friction, contact_tables=contact)

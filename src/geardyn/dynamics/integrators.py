@@ -73,6 +73,15 @@ def mesh_arrays(model: DynamicModel, contact_loss: bool = False) -> kernels.Mesh
         phase[i, :m.te_phases.size] = m.te_phases
         if m.friction_table is not None:
             fric[i, :m.friction_table.shape[0]] = m.friction_table
+    ltca = all(m.contact_approach is not None for m in meshes)
+    if ltca:
+        A = meshes[0].contact_force.size
+        c_delta, c_force = np.zeros((nm, P, A)), np.zeros((nm, A))
+        for i, m in enumerate(meshes):
+            c_delta[i, :m.contact_approach.shape[0]] = m.contact_approach
+            c_force[i] = m.contact_force
+    else:
+        c_delta, c_force = np.zeros((nm, 1, 2)), np.zeros((nm, 2))
     return kernels.MeshArrays(
         dofs=np.array([m.dofs() for m in meshes], dtype=np.int64),
         grad=np.array([m.gradient for m in meshes]),
@@ -82,6 +91,7 @@ def mesh_arrays(model: DynamicModel, contact_loss: bool = False) -> kernels.Mesh
         te_amp=amp, te_phase=phase, te_omega=np.array([2 * np.pi * m.mesh_frequency for m in meshes]),
         backlash=np.array([m.backlash for m in meshes]), friction=fric,
         has_friction=any(m.friction_table is not None for m in meshes), contact_loss=bool(contact_loss),
+        ltca=ltca, c_delta=c_delta, c_force=c_force,
     )
 
 
@@ -119,7 +129,10 @@ def reference_rhs(model: DynamicModel, contact_loss: bool = False):
             dd = ms.grad[m] @ v[ms.dofs[m]] - de
             b = ms.backlash[m]
             fd = d - b if d > b else (d + b if d < -b else 0.0)
-            F = 0.0 if contact_loss and d <= b else table_value(ms.table, m, i0, i1, w) * fd + ms.damp[m] * dd
+            if ms.ltca:
+                F = kernels.contact_mesh_force(ms.c_delta, ms.c_force, m, i0, i1, w, d, dd, ms.damp[m])
+            else:
+                F = 0.0 if contact_loss and d <= b else table_value(ms.table, m, i0, i1, w) * fd + ms.damp[m] * dd
             contrib = -F * ms.grad[m]
             if ms.has_friction:
                 contrib = contrib + F * (ms.friction[m, i0] * (1 - w) + ms.friction[m, i1] * w)

@@ -72,6 +72,9 @@ MeshArrays = namedtuple("MeshArrays", [
     "friction",    # (M, P, 12): friction generalised force per newton of mesh force
     "has_friction",
     "contact_loss",
+    "ltca",        # bool: the loaded-contact force tables replace k(t) delta
+    "c_delta",     # (M, P, A): approach of each table load at each position [m]
+    "c_force",     # (M, A): the table loads [N]
 ])
 
 FullModel = namedtuple("FullModel", [
@@ -123,6 +126,39 @@ def mesh_force(k, d, dd, damping, backlash, contact_loss):
 
 
 @nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+def _contact_row_force(c_delta, c_force, m, i, d):
+    """Force of table row ``i`` of mesh ``m`` at approach ``d``: 0 below the first contact, linear
+    between the tabulated approaches (bisection), the last slope beyond them."""
+    A = c_force.shape[1]
+    if d <= c_delta[m, i, 0]:
+        return 0.0
+    if d >= c_delta[m, i, A - 1]:
+        slope = (c_force[m, A - 1] - c_force[m, A - 2]) / (c_delta[m, i, A - 1] - c_delta[m, i, A - 2])
+        return c_force[m, A - 1] + slope * (d - c_delta[m, i, A - 1])
+    lo = 0
+    hi = A - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if c_delta[m, i, mid] <= d:
+            lo = mid
+        else:
+            hi = mid
+    span = c_delta[m, i, hi] - c_delta[m, i, lo]
+    w = (d - c_delta[m, i, lo]) / span if span > 0.0 else 1.0
+    return c_force[m, lo] * (1.0 - w) + c_force[m, hi] * w
+
+
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
+def contact_mesh_force(c_delta, c_force, m, i0, i1, w, d, dd, damping):
+    """Loaded-contact mesh force at approach ``d`` between table positions ``i0`` and ``i1`` (weight
+    ``w`` on ``i1``), plus the mesh damping while the teeth touch [N]."""
+    f = _contact_row_force(c_delta, c_force, m, i0, d) * (1.0 - w) + _contact_row_force(c_delta, c_force, m, i1, d) * w
+    if f <= 0.0:
+        return 0.0
+    return f + damping * dd
+
+
+@nb.njit(cache=True, fastmath=FASTMATH, inline="always")
 def excitation_at(t, ms, exc, exc_time):
     """Fill ``exc`` with every mesh's excitation at time ``t`` [s], unless it already holds time ``t``.
 
@@ -155,6 +191,7 @@ def _full_rhs(t, y, dy, delta_out, force_out, model):
     ms = model.mesh
     dofs, grad, friction, damp, backlash = ms.dofs, ms.grad, ms.friction, ms.damp, ms.backlash
     has_friction, contact_loss = ms.has_friction, ms.contact_loss
+    ltca, c_delta, c_force = ms.ltca, ms.c_delta, ms.c_force
     exc = model.exc
     excitation_at(t, ms, exc, model.exc_time)
     n = minv.size
@@ -175,7 +212,10 @@ def _full_rhs(t, y, dy, delta_out, force_out, model):
             dd += grad[m, j] * y[n + dofs[m, j]]
         d -= exc[m, 0]
         dd -= exc[m, 1]
-        F = mesh_force(exc[m, 5], d, dd, damp[m], backlash[m], contact_loss)
+        if ltca:
+            F = contact_mesh_force(c_delta, c_force, m, int(exc[m, 2]), int(exc[m, 3]), exc[m, 4], d, dd, damp[m])
+        else:
+            F = mesh_force(exc[m, 5], d, dd, damp[m], backlash[m], contact_loss)
         delta_out[m] = d
         force_out[m] = F
         for j in range(12):

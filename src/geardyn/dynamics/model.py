@@ -129,6 +129,10 @@ class Mesh:
         §7, friction), or ``None`` without friction.
     stage : int
         1-based stage number; ``half`` 0 (left / only) or 1 (right).
+    contact_approach, contact_force : ndarray, optional
+        The loaded-contact force table (``mesh = "ltca"``): at table position ``p`` the mesh carries
+        ``contact_force[a]`` [N] at approach ``contact_approach[p, a]`` [m] (increasing in ``a``;
+        linear in between, zero below ``a = 0``, the last slope beyond the end).
     """
 
     name: str
@@ -147,6 +151,17 @@ class Mesh:
     friction_table: np.ndarray | None = None
     stage: int = 1
     half: int = 0
+    contact_approach: np.ndarray | None = None
+    contact_force: np.ndarray | None = None
+
+    def static_offset(self, load: float) -> float:
+        """Mean approach of the loaded-contact table at mesh force ``load`` [N] less ``load / k_mean``
+        [m]: what the static solution (mean stiffness) must add to start on the contact curve (0 for
+        the linear mesh)."""
+        if self.contact_approach is None:
+            return 0.0
+        d = np.array([np.interp(load, self.contact_force, row) for row in self.contact_approach])
+        return float(d.mean() - load / self.mean_stiffness)
 
     @property
     def mean_stiffness(self) -> float:
@@ -383,11 +398,19 @@ class DynamicModel:
         orthogonal to it is returned (the loads are balanced, so one exists).
         """
         K = self.mean_stiffness_matrix()
-        F = self.torque.copy()
-        for m in self.meshes:
-            F[m.dofs()] += m.mean_stiffness * m.te_mean * m.gradient
         r = self.rigid_rotation()
         # Add the rigid mode as a constraint r . q = 0 (bordered system), well conditioned.
         A = np.block([[K, r[:, None]], [r[None, :], np.zeros((1, 1))]])
-        sol = np.linalg.solve(A, np.concatenate([F, [0.0]]))
-        return sol[:-1]
+
+        def solve(offsets):
+            F = self.torque.copy()
+            for m, off in zip(self.meshes, offsets, strict=True):
+                F[m.dofs()] += m.mean_stiffness * (m.te_mean + off) * m.gradient
+            return np.linalg.solve(A, np.concatenate([F, [0.0]]))[:-1]
+
+        q = solve([0.0] * len(self.meshes))
+        if any(m.contact_approach is not None for m in self.meshes):
+            # loaded-contact meshes: shift each mesh onto its contact curve at its linear static load
+            loads = [m.mean_stiffness * (m.gradient @ q[m.dofs()] - m.te_mean) for m in self.meshes]
+            q = solve([m.static_offset(f) for m, f in zip(self.meshes, loads, strict=True)])
+        return q

@@ -93,6 +93,9 @@ def integrate_reduced(model: DynamicModel, duration: float, sample_rate: float, 
         With ``modes_kept``.
     """
     check_run(duration, transient, sample_rate)
+    if getattr(model.options, "mesh", "linear") == "ltca":
+        raise GeardynError("the modally reduced model has the linear mesh only: drop --modes-below for "
+                           "mesh = 'ltca'", parameter="modes_below")
     red, Phi, R = reduce_model(model, modes_below)
     G = model.gradient_matrix()
     F0 = model.torque.astype(float)

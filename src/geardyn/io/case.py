@@ -211,6 +211,7 @@ class DynamicsSpec(_Spec):
     friction_coefficient: float = schema_field(DynamicsOptions, "friction_coefficient")
     viscosity_cP: float = schema_field(DynamicsOptions, "viscosity_cP")
     roughness_um: float = schema_field(DynamicsOptions, "roughness_um")
+    mesh: Literal[CHOICES["mesh"]] = DynamicsOptions.mesh
 
     @model_validator(mode="after")
     def _phases(self):
@@ -454,6 +455,7 @@ def dynamics_options(case: Case, **overrides):
         "te_phases": tuple(np.deg2rad(phases)), "backlash": d.backlash_um / 1e6, "contact_loss": d.contact_loss,
         "contact_point": d.contact_point, "tvms": d.tvms, "fourier_order": d.fourier_order, "friction": d.friction,
         "friction_coefficient": d.friction_coefficient, "viscosity_cP": d.viscosity_cP, "roughness_um": d.roughness_um,
+        "mesh": d.mesh,
     }
     opts.update(overrides)
     return DynamicsOptions(**opts)
