@@ -90,3 +90,12 @@ def test_contact_text_and_bad_torque(capsys):
     assert "loaded tooth contact" in text and "left share" in text
     assert main(["contact", "paper", "--torques", "0"]) == 2
     assert "--torques" in capsys.readouterr().err
+
+
+def test_dynamics_mesh_key(tmp_path, capsys):
+    path = tmp_path / "ltca.toml"
+    path.write_text(MODIFIED.replace("[[stage]]", '[dynamics]\nmesh = "ltca"\n\n[[stage]]', 1))
+    assert Train.from_case(load_case(path)).options.mesh == "ltca"
+    path.write_text(MODIFIED.replace("[[stage]]", '[dynamics]\nmesh = "fe"\n\n[[stage]]', 1))
+    assert main(["simulate", str(path), "--duration", "0.05"]) == 2
+    assert "dynamics.mesh = 'fe'" in capsys.readouterr().err
