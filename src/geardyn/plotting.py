@@ -627,6 +627,7 @@ def plot_table9(rows: list[dict]):
     ax.set_ylabel(f"stage-2 maximum displacement [{UM}]")
     ax.set_title("model against the study's experiment (Table 9 analog)", fontsize="small")
     ax.legend(fontsize="x-small")
+    return fig
 
 
 def plot_ste(results, ax=None):
