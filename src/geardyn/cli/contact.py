@@ -12,6 +12,7 @@ from geardyn.cli._common import (
     positive_int,
     print_json,
     stage_of,
+    title_prefix,
     write_figure,
     wrote,
 )
@@ -78,13 +79,14 @@ def run(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"{stage.name} ({stage.geometry.kind}): loaded tooth contact over {summary['periods']} mesh period(s), "
-          f"{summary['compliance_model']} compliance, slice coupling {summary['coupling_length_mm']:.3g} mm")
-    print(f"  geometric contact ratio eps_gamma {summary['geometric_contact_ratio']:.4f}")
+    print(f"{title_prefix(train)}{stage.name} ({stage.geometry.kind}): loaded tooth contact over "
+          f"{summary['periods']} mesh period(s)")
+    print(f"  {summary['compliance_model']} compliance, slice coupling {summary['coupling_length_mm']:.3g} mm; "
+          f"geometric contact ratio eps_gamma {summary['geometric_contact_ratio']:.4f}")
     herring = stage.geometry.halves == 2
-    head = f"  {'T [N m]':>9} {'F_n [N]':>10} {'STE pp [um]':>12} {'STE mean [um]':>14} {'eps_eff':>8} " \
+    head = f"  {'T [N m]':>9} {'F_n [N]':>10} {'STE pp [µm]':>12} {'STE mean [µm]':>14} {'eps_eff':>8} " \
            f"{'k_loaded [1e9 N/m]':>19}"
-    print(head + (f" {'left share':>10} {'shift [um]':>10}" if herring else ""))
+    print(head + (f" {'left share':>10} {'shift [µm]':>10}" if herring else ""))
     for i, t in enumerate(summary["torques_Nm"]):
         line = (f"  {t:9.4g} {summary['mesh_force_N'][i]:10.1f} {summary['ste_peak_to_peak_um'][i]:12.4f} "
                 f"{summary['ste_mean_um'][i]:14.4f} {summary['effective_contact_ratio'][i]:8.4f} "
@@ -94,5 +96,5 @@ def run(args) -> int:
         print(line)
     for row in summary.get("harris_map", []):
         pp = ", ".join(f"{v:.4f}" for v in row["ste_peak_to_peak_um"])
-        print(f"  Harris map, tip relief {row['tip_relief_um']:g} um: STE peak-to-peak [um] {pp}")
+        print(f"  Harris map, tip relief {row['tip_relief_um']:g} µm: STE peak-to-peak [µm] {pp}")
     return 0
