@@ -14,7 +14,7 @@ import sys
 import threading
 import warnings
 
-from geardyn.cli import analyze, cases, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
+from geardyn.cli import analyze, cases, contact, faults, fe_check, frf, modes, reproduce, simulate, stiffness, sweep
 from geardyn.cli._common import EXIT_USAGE, Parser, check_output
 from geardyn.errors import GeardynError
 
@@ -47,13 +47,18 @@ FLAGS = {
     "profile_deviation": "--ffa-um",
     "store": "--out",
     "scheduler": "--scheduler",
+    "torques": "--torques",
+    "tip_relief": "--tip-relief-um",
+    "ContactOptions.slices": "--slices",
+    "ContactOptions.positions": "--positions",
+    "ContactOptions.coupling_length": "--coupling-length-mm",
 }
 
 #: Output options checked before any computation: (command, option) -> kind of path.
 OUTPUTS = {"out": "file", "csv": "file", "plot": "figure"}
 OUTPUT_KINDS = {("reproduce", "out"): "dir", ("sweep", "out"): None}     # the sweep checks its store itself
 
-COMMANDS = (stiffness, faults, simulate, modes, frf, analyze, fe_check, reproduce, sweep, cases)
+COMMANDS = (stiffness, faults, contact, simulate, modes, frf, analyze, fe_check, reproduce, sweep, cases)
 
 
 def build_parser() -> Parser:
