@@ -739,21 +739,40 @@ def run_sweep(spec: SweepSpec, store, *, workers: int | None = 2, scheduler: str
 
 
 def _run_locked(spec, store, inputs_json, t0, *, workers, resume, progress, client, serial, retry_failed, batch):
-    group, status = _open_or_create(spec, inputs_json, store, resume)
-    recomputed = _verify(group, spec, status, repair=True) if resume else []
-    shape = status.shape
-    flat = status.reshape(-1)
+    fresh = not store.exists() and not serial
+    if fresh:
+        # A new store holds only pending cases: its skeleton is written (checked against the disk
+        # first) while the workers already compute the first tasks, so creating it costs no wall time.
+        _check_disk(spec, store)
+        from concurrent.futures import ThreadPoolExecutor
+
+        pool = ThreadPoolExecutor(1)
+        creating = pool.submit(_open_or_create, spec, inputs_json, store, resume)
+        pool.shutdown(wait=False)
+        shape, recomputed = spec.shape(), []
+        flat = np.zeros(int(np.prod(shape)), dtype=np.int8)
+    else:
+        group, status = _open_or_create(spec, inputs_json, store, resume)
+        recomputed = _verify(group, spec, status, repair=True) if resume else []
+        shape = status.shape
+        flat = status.reshape(-1)
     retried = np.flatnonzero(flat == STATUS_FAILED) if retry_failed else np.array([], dtype=int)
     todo = np.flatnonzero((flat == STATUS_PENDING) | np.isin(np.arange(flat.size), retried))
     total = flat.size
     report = SweepReport(total, 0, 0, total - todo.size, 0.0, recomputed=len(recomputed), retried=len(retried))
-    arrays = {name: group[name] for name in group.array_keys()}
     kept_failed = int(np.sum(flat == STATUS_FAILED)) - len(retried)
+    arrays: dict = {}
+
+    def store_arrays():
+        if not arrays:
+            opened = creating.result()[0] if fresh else group
+            arrays.update({name: opened[name] for name in opened.array_keys()})
+        return arrays
 
     def record(results):
         """Store ``[(index, result), ...]`` (one task's cases) and count them."""
         positions = [tuple(int(x) for x in np.unravel_index(i, shape)) for i, _ in results]
-        _write_cases(arrays, spec, positions, [r for _, r in results])
+        _write_cases(store_arrays(), spec, positions, [r for _, r in results])
         for _, result in results:
             if "error" in result:
                 report.failed += 1
@@ -769,7 +788,11 @@ def _run_locked(spec, store, inputs_json, t0, *, workers, resume, progress, clie
         for i in todo:
             record([(int(i), run_case(inputs_json, spec.case_at(int(i)), int(i)))])
     else:
-        _run_dask(spec, store, inputs_json, todo, record, report, workers=workers, client=client, batch=batch)
+        try:
+            _run_dask(spec, store, inputs_json, todo, record, report, workers=workers, client=client, batch=batch)
+        finally:
+            if fresh:
+                creating.result()              # a failed creation is raised here, after the tasks stop
     report.kept_failed = kept_failed
     report.wall_time_s = time.perf_counter() - t0
     return report
