@@ -13,15 +13,7 @@ import time
 import warnings
 
 import numpy as np
-
-
-def _best_of(func, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from timing import best_of
 
 
 def _nnls_position(ks, kh, e, cf, F):
@@ -68,22 +60,22 @@ def bench_contact() -> dict:
     t0 = time.perf_counter()
     r = stage.loaded_contact(200.0, opts)
     first = time.perf_counter() - t0
-    warm = _best_of(lambda: stage.loaded_contact(200.0, opts), 5)
-    uncoupled = _best_of(lambda: stage.loaded_contact(200.0, ContactOptions(slices=64, positions=256,
+    warm = best_of(lambda: stage.loaded_contact(200.0, opts), 5)
+    uncoupled = best_of(lambda: stage.loaded_contact(200.0, ContactOptions(slices=64, positions=256,
                                                                              coupling=False)), 5)
     torques = np.linspace(40.0, 400.0, 10)
-    harris = _best_of(lambda: stage.harris_map(torques, options=opts), 3)
-    harris3 = _best_of(lambda: stage.harris_map(torques, [0.0, 10e-6, 20e-6], options=opts), 2)
+    harris = best_of(lambda: stage.harris_map(torques, options=opts), 3)
+    harris3 = best_of(lambda: stage.harris_map(torques, [0.0, 10e-6, 20e-6], options=opts), 2)
 
     # baseline: dense NNLS per position on the same cells (held pinion: one solve per position)
     cells = r.cells
     cf = _coupling_factor(stage.geometry, opts, 64)
     load = r.transverse_load
     sample = np.arange(0, 256, 32)                      # 8 positions timed, scaled to 256
-    t_nnls = _best_of(lambda: [_nnls_position(cells.structural[p], cells.hertz[p], cells.separation[p], cf, load)
+    t_nnls = best_of(lambda: [_nnls_position(cells.structural[p], cells.hertz[p], cells.separation[p], cf, load)
                                for p in sample], 2)
     baseline = t_nnls / sample.size * 256
-    held = _best_of(lambda: solve_cells(cells, load, cf), 5)
+    held = best_of(lambda: solve_cells(cells, load, cf), 5)
 
     # simulate: the loaded-contact mesh force against the linear one, per simulated second (models
     # assembled once, compiled kernels warm)
@@ -98,8 +90,8 @@ def bench_contact() -> dict:
         build_ltca = time.perf_counter() - t0
         train.simulate(duration=0.05, transient=0.0, model=m_lin)
         train.simulate(duration=0.05, transient=0.0, model=m_ltca)
-        sim_lin = _best_of(lambda: train.simulate(duration=1.0, transient=0.0, model=m_lin), 3)
-        sim_ltca = _best_of(lambda: train.simulate(duration=1.0, transient=0.0, model=m_ltca), 3)
+        sim_lin = best_of(lambda: train.simulate(duration=1.0, transient=0.0, model=m_lin), 3)
+        sim_ltca = best_of(lambda: train.simulate(duration=1.0, transient=0.0, model=m_ltca), 3)
     _, force, _ = solve_cells(cells, load, cf)
     return {
         "name": "contact",

@@ -15,17 +15,11 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from timing import best_of
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _best_of(func, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def bench_modal() -> dict:
@@ -52,16 +46,16 @@ def bench_modal() -> dict:
         A[n:, n:] = -model.damping_matrix() / model.mass[:, None]
         scipy.linalg.eig(A)
 
-    t_modes = _best_of(lambda: damped_modal_analysis(model), 7)
-    t_eig = _best_of(bare, 7)
+    t_modes = best_of(lambda: damped_modal_analysis(model), 7)
+    t_eig = best_of(bare, 7)
 
     # 2. FRF over 500 speeds (linearisation included) against one time simulation of one speed
     speeds = np.linspace(500, 12000, 500)
-    t_frf = _best_of(lambda: speed_response(model, speeds, 1800.0, harmonics=5), 3)
+    t_frf = best_of(lambda: speed_response(model, speeds, 1800.0, harmonics=5), 3)
     lin = linearise(model, 5)
-    t_frf_warm = _best_of(lambda: speed_response(lin, speeds, 1800.0, harmonics=5), 3)
+    t_frf_warm = best_of(lambda: speed_response(lin, speeds, 1800.0, harmonics=5), 3)
     train.simulate(0.01, 0.0, 20000.0, model=model)                       # compiled / cached
-    t_sim = _best_of(lambda: train.simulate(0.3, 0.1, 20000.0, model=model), 2)
+    t_sim = best_of(lambda: train.simulate(0.3, 0.1, 20000.0, model=model), 2)
 
     # 3. 24 speeds x (0.1 s transient + 0.3 s), contact loss on, 2 dask workers
     spec = SweepSpec.model_validate({

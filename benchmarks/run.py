@@ -33,14 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 OUTPUT = ROOT / "BENCHMARKS.md"
 
 
-def best_of(func, repeats: int = 5) -> float:
-    """Smallest wall time of ``repeats`` calls [s]."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from timing import best_of
 
 
 def _paper_stage(number: int):

@@ -2,15 +2,14 @@
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from dask_helpers import dask_processes
 
 from geardyn.sweep import STATUS_DONE, STATUS_FAILED, SweepSpec, open_sweep, run_sweep
 
@@ -139,41 +138,13 @@ def test_failing_case_is_recorded(tmp_path):
     assert int(good["status"]) == STATUS_DONE and np.isfinite(good["tvms_mean_N_per_m"])
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_remote_scheduler_and_workers(spec, serial, tmp_path):
     # A scheduler and two workers started as separate processes on 127.0.0.1, as on a cluster.
-    from distributed import Client
-
-    dask = str(Path(sys.executable).with_name("dask"))
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        time.sleep(1.0)
-        for _ in range(2):
-            procs.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard",
-                                           "--host", "127.0.0.1"], stdout=subprocess.DEVNULL,
-                                          stderr=subprocess.DEVNULL))
-        with Client(address, timeout=60) as client:
-            client.wait_for_workers(2, timeout=60)
+    with dask_processes(2) as address:
         store = tmp_path / "remote.zarr"
         report = run_sweep(spec, store, scheduler=address, progress=None)
         assert report.done == 6
         assert_same(open_sweep(store).load(), serial)
-    finally:
-        for p in procs[::-1]:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
 
 
 def test_paper_grid_ships():

@@ -4,7 +4,6 @@ a lock, per-case checksums, keys unique per sweep, a lazy skeleton, the schedule
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -12,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dask_helpers import dask_processes
 
 from geardyn.errors import CaseError
 from geardyn.sweep import (
@@ -53,37 +53,11 @@ def _one_error_line(proc, *needles):
     return lines[0]
 
 
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def cluster_procs():
     """A real dask scheduler and one worker as separate processes on 127.0.0.1, cleaned up."""
-    dask = str(Path(sys.executable).with_name("dask"))
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        from distributed import Client
-
-        time.sleep(1.0)
-        procs.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard",
-                                       "--host", "127.0.0.1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        with Client(address, timeout=60) as client:
-            client.wait_for_workers(1, timeout=60)
+    with dask_processes(1) as address:
         yield address
-    finally:
-        for p in procs[::-1]:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
 
 
 # --- item 1: two sweeps on one scheduler, stores with the same folder name ---------------------
