@@ -22,6 +22,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +65,11 @@ class _Run:
     results: dict
     figures: dict = field(default_factory=dict)
     runs: dict = field(default_factory=dict)
+
+    @cached_property
+    def healthy_model(self):
+        """The healthy dynamic model, assembled once for the modal and speed steps."""
+        return self.train.dynamic_model()
 
 
 def _png(fig) -> str:
@@ -131,7 +137,7 @@ def _modes(run: _Run) -> None:
     from geardyn.dynamics.modes import damped_modal_analysis, modal_analysis
     from geardyn.plotting import plot_campbell, plot_dynamic_factor
 
-    model = run.train.dynamic_model()
+    model = run.healthy_model
     damped = damped_modal_analysis(model)
     run.figures["campbell"] = _png(plot_campbell(run.train, modal_analysis(model), damped=damped))
     rows = []
@@ -159,15 +165,14 @@ def _speed_sweep(run: _Run) -> None:
     from geardyn.dynamics.frf import iso_dynamic_factors, nonlinear_speed_runs, speed_response
     from geardyn.plotting import plot_speed_sweep
 
-    model = run.train.dynamic_model()
+    model = run.healthy_model
     n0 = run.train.input_speed * 60 / (2 * np.pi)
     speeds = np.asarray(run.cfg["sweep_speeds"], dtype=float)
-    nl = nonlinear_speed_runs(run.train, speed_response(model, speeds, n0), 1, run.cfg["sweep_duration"],
-                              run.cfg["sweep_transient"])
+    at = speed_response(model, speeds, n0)
+    nl = nonlinear_speed_runs(run.train, at, 1, run.cfg["sweep_duration"], run.cfg["sweep_transient"])
     fine = np.linspace(speeds.min(), speeds.max(), 300)
     linear = speed_response(model, fine, n0)
     run.figures["speed_sweep"] = _png(plot_speed_sweep(linear, nl, iso_dynamic_factors(run.train, fine)))
-    at = speed_response(model, speeds, n0)
     i = at.stages.index(1)
     run.results["speed_sweep"] = [
         {"speed_rpm": float(n), "dte_fm_linear_um": float(abs(at.mesh_line_dte[k, i, 0]) * 1e6),
